@@ -24,9 +24,25 @@ int main(int argc, char** argv) {
   auto& commands = registry();
   std::sort(commands.begin(), commands.end(),
             [](const auto& a, const auto& b) { return a.name < b.name; });
+  // A name with a space ("bench carve") is a sub-command of a group ("bench").
   std::map<CLI::App*, hullcap::cli::Runner> runners;
+  std::map<std::string, CLI::App*> groups;
   for (const auto& c : commands) {
-    CLI::App* sub = app.add_subcommand(c.name, c.description);
+    CLI::App* parent = &app;
+    std::string leaf = c.name;
+    if (const auto space = c.name.find(' '); space != std::string::npos) {
+      const std::string group = c.name.substr(0, space);
+      leaf = c.name.substr(space + 1);
+      auto it = groups.find(group);
+      if (it == groups.end()) {
+        CLI::App* g =
+            app.add_subcommand(group, group == "bench" ? "benchmarks that print figures" : group);
+        g->require_subcommand(1);
+        it = groups.emplace(group, g).first;
+      }
+      parent = it->second;
+    }
+    CLI::App* sub = parent->add_subcommand(leaf, c.description);
     runners[sub] = c.setup(*sub);
   }
 
