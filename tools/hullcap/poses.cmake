@@ -1,0 +1,1 @@
+target_link_libraries(hullcap PRIVATE hullcap_poses)
