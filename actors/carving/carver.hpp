@@ -14,6 +14,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,6 +22,10 @@
 namespace hullcap {
 
 enum class CarveBackend { kGold, kCpu, kEgl };
+
+// Largest grid a carver accepts (1024^3): 128 MiB of occupancy bits, and
+// linear indices stay well inside 32 bits.
+inline constexpr std::int64_t kMaxCarveVoxels = std::int64_t{1} << 30;
 
 struct CarveOptions {
   GridSpec grid = GridSpec::default_volume(128);  // the volume and its resolution (metres, cells)
@@ -44,6 +49,11 @@ class Carver {
   // callers log it and fall back to kCpu.
   static Expected<std::unique_ptr<Carver>> create(const CarveOptions& options);
 };
+
+// Validates carve inputs for every backend: at least one camera, one CV_8UC1
+// mask per camera at that camera's size; throws hullcap::Error naming the
+// camera and what was expected.
+void check_carve_inputs(const Rig& rig, const std::vector<cv::Mat>& masks);
 
 CarveBackend parse_carve_backend(const std::string& name);  // "gold" | "cpu" | "egl"; throws Error
 std::string to_string(CarveBackend backend);
