@@ -1,0 +1,165 @@
+#include "actors/segmentation/background_model.hpp"
+
+#include "runtime/core/error.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdint>
+
+namespace hullcap {
+
+void BackgroundOptions::check() const {
+  auto positive = [](double v, const char* field) {
+    if (!(v > 0) || !std::isfinite(v))
+      throw Error(fmt::format("segmentation options: {} must be > 0 (got {})", field, v));
+  };
+  positive(noise_floor, "noise_floor");
+  positive(chroma_threshold, "chroma_threshold");
+  positive(brightness_threshold, "brightness_threshold");
+  if (!(shadow_min_brightness > 0 && shadow_min_brightness < 1))
+    throw Error(
+        fmt::format("segmentation options: shadow_min_brightness must be in (0, 1) (got {})",
+                    shadow_min_brightness));
+  if (!(highlight_max_brightness > 1 && std::isfinite(highlight_max_brightness)))
+    throw Error(fmt::format("segmentation options: highlight_max_brightness must be > 1 (got {})",
+                            highlight_max_brightness));
+}
+
+BackgroundModel::BackgroundModel(const std::vector<cv::Mat>& frames,
+                                 const BackgroundOptions& options, const std::string& what)
+    : options_(options), frames_(static_cast<int>(frames.size())) {
+  options_.check();
+  if (frames.empty()) throw Error(fmt::format("{}: no background image", what));
+  const cv::Size size = frames[0].size();
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const cv::Mat& f = frames[i];
+    if (f.empty() || f.type() != CV_8UC3)
+      throw Error(
+          fmt::format("{}: background image {} is not an 8-bit 3-channel (BGR) image", what, i));
+    if (f.size() != size)
+      throw Error(fmt::format("{}: background image {} is {}x{}, image 0 is {}x{}", what, i, f.cols,
+                              f.rows, size.width, size.height));
+  }
+  // Per-pixel mean and, with several frames, the per-pixel variance pooled
+  // over the three channels (one isotropic spread per pixel keeps the test
+  // cheap and the model compact).
+  cv::Mat sum = cv::Mat::zeros(size, CV_64FC3);
+  cv::Mat sum2 = cv::Mat::zeros(size, CV_64FC3);
+  for (const cv::Mat& f : frames) {
+    cv::Mat d;
+    f.convertTo(d, CV_64FC3);
+    sum += d;
+    sum2 += d.mul(d);
+  }
+  const double n = static_cast<double>(frames.size());
+  cv::Mat mean64 = sum / n;
+  mean64.convertTo(mean_f_, CV_32FC3);
+  mean64.convertTo(mean_, CV_8UC3);  // saturating, rounded
+  spread_.create(size, CV_32F);
+  const double floor2 = options_.noise_floor * options_.noise_floor;
+  for (int y = 0; y < size.height; ++y) {
+    const auto* m = mean64.ptr<cv::Vec3d>(y);
+    const auto* s2 = sum2.ptr<cv::Vec3d>(y);
+    auto* out = spread_.ptr<float>(y);
+    for (int x = 0; x < size.width; ++x) {
+      double var = 0;
+      for (int c = 0; c < 3; ++c) var += s2[x][c] / n - m[x][c] * m[x][c];
+      var = frames.size() > 1 ? var / 3.0 * n / (n - 1) : 0.0;
+      // A frame differs from the mean by the frame's noise plus the mean's
+      // own error (variance / n).
+      const double frame_var = std::max(var, floor2) * (1.0 + 1.0 / n);
+      out[x] = static_cast<float>(std::sqrt(frame_var));
+    }
+  }
+  update_thresholds();
+}
+
+void BackgroundModel::update_thresholds() {
+  chroma_k_.create(spread_.size(), CV_32F);
+  const float t = static_cast<float>(options_.chroma_threshold);
+  for (int y = 0; y < spread_.rows; ++y) {
+    const float* s = spread_.ptr<float>(y);
+    float* k = chroma_k_.ptr<float>(y);
+    for (int x = 0; x < spread_.cols; ++x) k[x] = (t * s[x]) * (t * s[x]);
+  }
+}
+
+namespace {
+
+// One row of the distortion test. With E = mean + 1 and I = pixel + 1 (the
+// pedestal keeps a black background's direction defined):
+//   alpha * |E|^2 = I.E,   CD^2 * |E|^2 = |I|^2 |E|^2 - (I.E)^2.
+// Foreground: CD > tc * spread, or alpha outside [lo, hi] with a brightness
+// change |alpha - 1| |E| above tb * spread. Written without divisions or
+// square roots so the compiler vectorises it.
+__attribute__((target_clones("avx2", "default"))) int classify_row(
+    const std::uint8_t* __restrict img, const std::uint8_t* __restrict mean,
+    const float* __restrict chroma_k, std::uint8_t* __restrict out, int width,
+    float brightness_ratio, float lo, float hi) {
+  int count = 0;
+  for (int x = 0; x < width; ++x) {
+    const float i0 = static_cast<float>(img[3 * x]) + 1.0f;
+    const float i1 = static_cast<float>(img[3 * x + 1]) + 1.0f;
+    const float i2 = static_cast<float>(img[3 * x + 2]) + 1.0f;
+    const float e0 = static_cast<float>(mean[3 * x]) + 1.0f;
+    const float e1 = static_cast<float>(mean[3 * x + 1]) + 1.0f;
+    const float e2 = static_cast<float>(mean[3 * x + 2]) + 1.0f;
+    const float ee = e0 * e0 + e1 * e1 + e2 * e2;
+    const float dot = i0 * e0 + i1 * e1 + i2 * e2;
+    const float nn = i0 * i0 + i1 * i1 + i2 * i2;
+    const float kc = chroma_k[x] * ee;
+    const float d = dot - ee;
+    const bool chroma = nn * ee - dot * dot > kc;
+    const bool change = d * d > brightness_ratio * kc;
+    const bool outside = (dot < lo * ee) | (dot > hi * ee);
+    const bool fg = chroma | (change & outside);
+    out[x] = fg ? 255 : 0;
+    count += fg ? 1 : 0;
+  }
+  return count;
+}
+
+}  // namespace
+
+int BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& out) const {
+  HULLCAP_CHECK(bgr.type() == CV_8UC3 && bgr.size() == mean_.size(),
+                "classify: frame {}x{} type {} vs model {}x{}", bgr.cols, bgr.rows, bgr.type(),
+                mean_.cols, mean_.rows);
+  HULLCAP_CHECK(out.type() == CV_8UC1 && out.size() == mean_.size(), "classify: bad output buffer");
+  const float tb = static_cast<float>(options_.brightness_threshold);
+  const float tc = static_cast<float>(options_.chroma_threshold);
+  const float ratio = (tb * tb) / (tc * tc);
+  const auto lo = static_cast<float>(options_.shadow_min_brightness);
+  const auto hi = static_cast<float>(options_.highlight_max_brightness);
+  int count = 0;
+  for (int y = 0; y < bgr.rows; ++y)
+    count +=
+        classify_row(bgr.ptr<std::uint8_t>(y), mean_.ptr<std::uint8_t>(y), chroma_k_.ptr<float>(y),
+                     out.ptr<std::uint8_t>(y), bgr.cols, ratio, lo, hi);
+  return count;
+}
+
+void BackgroundModel::adapt(const cv::Mat& bgr, const cv::Mat& mask, double rate) {
+  HULLCAP_CHECK(rate >= 0 && rate < 1, "adapt: rate {} outside [0, 1)", rate);
+  HULLCAP_CHECK(bgr.type() == CV_8UC3 && bgr.size() == mean_.size(), "adapt: bad frame");
+  HULLCAP_CHECK(mask.type() == CV_8UC1 && mask.size() == mean_.size(), "adapt: bad mask");
+  if (rate == 0) return;
+  const auto r = static_cast<float>(rate);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const std::uint8_t* img = bgr.ptr<std::uint8_t>(y);
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    float* mf = mean_f_.ptr<float>(y);
+    std::uint8_t* mu = mean_.ptr<std::uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      if (m[x] != 0) continue;
+      for (int c = 0; c < 3; ++c) {
+        float& v = mf[3 * x + c];
+        v += r * (static_cast<float>(img[3 * x + c]) - v);
+        mu[3 * x + c] = cv::saturate_cast<std::uint8_t>(v);
+      }
+    }
+  }
+}
+
+}  // namespace hullcap
