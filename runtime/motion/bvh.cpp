@@ -164,7 +164,8 @@ bool channel_from_name(std::string_view s, Channel& c) {
 
 class Parser {
  public:
-  Parser(std::string_view text, std::string name) : file_(std::move(name)), lex_(text, file_) {}
+  Parser(std::string_view text, std::string name)
+      : file_(std::move(name)), lex_(text, file_), text_size_(text.size()) {}
 
   BvhClip parse() {
     clip_.file = file_;
@@ -231,6 +232,10 @@ class Parser {
         stack.pop_back();
         seen_offset_.pop_back();
         seen_channels_.pop_back();
+      } else if (iequals(t.text, "MOTION") || iequals(t.text, "ROOT")) {
+        lex_.fail(t.line, fmt::format("unbalanced braces: {} inside joint '{}' (opened at line "
+                                      "{}), expected '}}' first",
+                                      t.text, j.name, stack.back().line));
       } else if (t.text.empty()) {
         lex_.fail(t.line, fmt::format("unexpected end of file: expected '}}' closing joint '{}' "
                                       "opened at line {}",
@@ -323,9 +328,20 @@ class Parser {
     clip_.frame_time = frame_time;
 
     const auto n_channels = static_cast<std::size_t>(clip_.channels);
-    // Reserve no more than the text could hold, whatever the header claims.
-    clip_.motion.reserve(std::min<std::size_t>(
-        static_cast<std::size_t>(frames) * std::max<std::size_t>(n_channels, 1), 1u << 24));
+    if (n_channels == 0) {
+      // Rows of no values cannot be counted: there must simply be nothing left.
+      std::string_view rest;
+      int line = 0;
+      while (lex_.read_line(rest, line))
+        if (rest.find_first_not_of(" \t") != std::string_view::npos)
+          lex_.fail(line, "the hierarchy declares no channels, expected no motion values");
+      clip_.frames = static_cast<int>(frames);
+      return;
+    }
+    // Each value takes at least two characters: reserve no more than the text
+    // can hold, whatever the header claims.
+    clip_.motion.reserve(
+        std::min(static_cast<std::size_t>(frames) * n_channels, text_size_ / 2 + 1));
     long long rows = 0;
     std::string_view line_text;
     int line = 0;
@@ -366,12 +382,12 @@ class Parser {
       lex_.fail(lex_.line(), fmt::format("truncated motion: {} frames, but 'Frames:' (line {}) "
                                          "declares {}",
                                          rows, frames_line, frames));
-    if (n_channels == 0) clip_.motion.clear();
     clip_.frames = static_cast<int>(rows);
   }
 
   std::string file_;
   Lexer lex_;
+  std::size_t text_size_;
   BvhClip clip_;
   std::vector<bool> seen_offset_;
   std::vector<bool> seen_channels_;

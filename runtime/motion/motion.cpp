@@ -270,16 +270,21 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
     }
   }
 
-  // Time range.
+  // Time range. Files print the frame time rounded (CMU: .0083333 for
+  // 120 Hz): a rate that close to a whole number of frames per second is
+  // taken as exact, so that 120 -> 30 fps takes every fourth row.
+  double source_fps = 1.0 / clip.frame_time;
+  if (std::abs(source_fps - std::round(source_fps)) < 1e-4 * source_fps && source_fps >= 0.5)
+    source_fps = std::round(source_fps);
   const bool drop_rest = opts.skip_rest_frame && has_rest_frame(clip);
   const int first_row = drop_rest ? 1 : 0;
   const int last_row = clip.frames - 1;
-  const double clip_len_s = (last_row - first_row) * clip.frame_time;
-  const double first_u = first_row + opts.start_s / clip.frame_time;
+  const double clip_len_s = (last_row - first_row) / source_fps;
+  const double first_u = first_row + opts.start_s * source_fps;
   if (first_u > last_row + 1e-9)
     throw Error(fmt::format("{}: start_s = {} s is past the end of the clip ({:.3f} s long)",
                             clip.file, opts.start_s, clip_len_s));
-  const double step = 1.0 / (opts.fps * clip.frame_time);  // motion rows per output frame
+  const double step = source_fps / opts.fps;  // motion rows per output frame
   const int available = static_cast<int>(std::floor((last_row - first_u) / step + 1e-9)) + 1;
   const int n_warm = static_cast<int>(std::lround(opts.warmup_s * opts.fps));
   int n_clip = available;
@@ -389,7 +394,8 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
        {{"method",
          "slerp of every joint's local rotation, linear translation, between the two "
          "nearest motion rows"},
-        {"source_fps", 1.0 / clip.frame_time},
+        {"source_fps", source_fps},
+        {"frame_time_in_file", clip.frame_time},
         {"fps", opts.fps},
         {"first_source_frame", first_u},
         {"source_frames_per_frame", step},

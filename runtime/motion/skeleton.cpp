@@ -189,12 +189,15 @@ SkeletonMap map_skeleton(const BvhClip& clip) {
 
   // The head top: the head's own End Site (CMU). Daz heads end in eye joints
   // instead: there the top is on the head's up axis, twice the eyes' height
-  // above the head joint (the eyes sit about halfway up the skull).
+  // above the head joint (the eyes sit about halfway up the skull); with
+  // nothing above the head joint, one head-OFFSET length above it.
   const int head = map.points[at(BodyPointId::kHead)].joint;
   const std::string& head_name = clip.joints[static_cast<std::size_t>(head)].name;
   BodyPoint& top = map.points[at(BodyPointId::kHeadTop)];
+  // (A zero End Site OFFSET, as in files re-serialised by some tools, marks nothing.)
   for (int c : clip.children(head)) {
-    if (clip.joints[static_cast<std::size_t>(c)].end_site) {
+    const BvhJoint& child = clip.joints[static_cast<std::size_t>(c)];
+    if (child.end_site && child.offset.norm() > 1e-9) {
       top.joint = c;
       map.definition[at(BodyPointId::kHeadTop)] = fmt::format("End Site of {}", head_name);
       break;
@@ -214,6 +217,11 @@ SkeletonMap map_skeleton(const BvhClip& clip) {
     } else {
       up = clip.joints[static_cast<std::size_t>(head)].offset.norm();
       why = fmt::format("the length of {}'s OFFSET", head_name);
+      if (!(up > 0))
+        throw Error(
+            fmt::format("{}: joint '{}' (line {}) has no End Site, children or OFFSET to "
+                        "place the top of the head from",
+                        clip.file, head_name, clip.joints[static_cast<std::size_t>(head)].line));
     }
     top.joint = head;
     top.local = Eigen::Vector3d(0, up, 0);
