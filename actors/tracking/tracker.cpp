@@ -1,0 +1,794 @@
+#include "actors/tracking/tracker.hpp"
+
+#include "runtime/core/error.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <limits>
+
+namespace hullcap {
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+Vec3 unit_or(const Vec3& v, const Vec3& fallback) {
+  const double n = v.norm();
+  return n > 1e-9 ? Vec3(v / n) : fallback;
+}
+
+// Component of v orthogonal to the unit vector n, normalised.
+Vec3 orthogonal_unit(const Vec3& v, const Vec3& n, const Vec3& fallback) {
+  return unit_or(v - v.dot(n) * n, fallback);
+}
+
+Vec3& J(Joints15& j, Joint k) { return j[static_cast<std::size_t>(idx(k))]; }
+const Vec3& J(const Joints15& j, Joint k) { return j[static_cast<std::size_t>(idx(k))]; }
+
+void require(bool ok, const char* field, const char* what) {
+  if (!ok) throw Error(fmt::format("tracker options: {} {}", field, what));
+}
+
+}  // namespace
+
+std::string_view to_string(HandsCase c) {
+  switch (c) {
+    case HandsCase::kNone:
+      return "none";
+    case HandsCase::kTwoDistinct:
+      return "two_distinct";
+    case HandsCase::kTwoColliding:
+      return "two_colliding";
+    case HandsCase::kJoined:
+      return "joined";
+    case HandsCase::kOne:
+      return "one";
+  }
+  return "none";
+}
+
+void TrackerOptions::check() const {
+  const auto ratio = [](double v) { return v > 0 && v < 2; };
+  require(ratio(head_radius_ratio), "head_radius_ratio", "must be in (0, 2) (of L_stat)");
+  require(ratio(torso_length_ratio), "torso_length_ratio", "must be in (0, 2) (of L_stat)");
+  require(ratio(torso_radius_ratio), "torso_radius_ratio", "must be in (0, 2) (of L_stat)");
+  require(ratio(forearm_ratio), "forearm_ratio", "must be in (0, 2) (of L_stat)");
+  require(ratio(arm_ratio), "arm_ratio", "must be in (0, 2) (of L_stat)");
+  require(ratio(thigh_ratio), "thigh_ratio", "must be in (0, 2) (of L_stat)");
+  require(ratio(calf_ratio), "calf_ratio", "must be in (0, 2) (of L_stat)");
+  require(ratio(reach_ratio), "reach_ratio", "must be in (0, 2) (of L_stat)");
+  require(ratio(feet_height_ratio), "feet_height_ratio", "must be in (0, 2) (of L_stat)");
+  require(neck_drop_ratio >= 0 && neck_drop_ratio < 0.5, "neck_drop_ratio",
+          "must be in [0, 0.5) (of L_stat)");
+  require(pelvis_ratio >= 0 && pelvis_ratio < 1, "pelvis_ratio", "must be in [0, 1) (0 = cap)");
+  require(hand_to_elbow_ratio >= 0 && hand_to_elbow_ratio < 1, "hand_to_elbow_ratio",
+          "must be in [0, 1) (0 = forearm_ratio)");
+  require(ankle_height_ratio >= 0 && ankle_height_ratio < 0.2, "ankle_height_ratio",
+          "must be in [0, 0.2) (of L_stat)");
+  require(foot_clear_ratio >= 0 && foot_clear_ratio < 0.3, "foot_clear_ratio",
+          "must be in [0, 0.3) (of L_stat)");
+  require(shoulder_prior_weight >= 0 && shoulder_prior_weight <= 1, "shoulder_prior_weight",
+          "must be in [0, 1]");
+  require(shoulder_drop_ratio >= 0 && shoulder_drop_ratio < 0.5, "shoulder_drop_ratio",
+          "must be in [0, 0.5) (of L_stat)");
+  require(shoulder_half_width_ratio > 0 && shoulder_half_width_ratio < 0.5,
+          "shoulder_half_width_ratio", "must be in (0, 0.5) (of L_stat)");
+  require(min_head_fill >= 0 && min_head_fill < 1, "min_head_fill", "must be in [0, 1)");
+  require(epsilon_head > 0, "epsilon_head", "must be > 0 m");
+  require(head_max_iterations >= 1, "head_max_iterations", "must be >= 1");
+  require(epsilon_torso > 0, "epsilon_torso", "must be > 0 m");
+  require(torso_max_iterations >= 1, "torso_max_iterations", "must be >= 1");
+  require(min_skin_component >= 1, "min_skin_component", "must be >= 1 voxel");
+  require(min_component >= 1, "min_component", "must be >= 1 voxel");
+  require(join_distance > 0, "join_distance", "must be > 0 m");
+  require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
+  require(min_voxels >= 1, "min_voxels", "must be >= 1 voxel");
+  require(max_edge_voxels >= 0, "max_edge_voxels", "must be >= 0 voxels");
+  require(max_face_jump > 0, "max_face_jump", "must be > 0 m");
+  require(bone_tolerance > 0, "bone_tolerance", "must be > 0 (fraction)");
+  require(min_stature > 0 && max_stature > min_stature, "min_stature/max_stature",
+          "must satisfy 0 < min_stature < max_stature (m)");
+  require(max_carry_frames >= 0, "max_carry_frames", "must be >= 0 frames");
+  require(refine_frames >= 0, "refine_frames", "must be >= 0 frames");
+  require(fps > 0, "fps", "must be > 0 frames/s");
+  one_euro.check();
+}
+
+Tracker::Tracker(const TrackerOptions& options) : options_(options), filter_(options.one_euro) {
+  options_.check();
+}
+
+void Tracker::reset() {
+  have_track_ = false;
+  ever_tracked_ = false;
+  frames_since_init_ = 0;
+  filter_.reset();
+  face_ = {};
+}
+
+void Tracker::set_body(double stature) {
+  const TrackerOptions& o = options_;
+  body_.stature = stature;
+  body_.head_radius = o.head_radius_ratio * stature;
+  body_.torso_length = o.torso_length_ratio * stature;
+  body_.torso_radius = o.torso_radius_ratio * stature;
+  body_.forearm = o.forearm_ratio * stature;
+  body_.arm = o.arm_ratio * stature;
+  body_.thigh = o.thigh_ratio * stature;
+  body_.calf = o.calf_ratio * stature;
+  body_.reach = o.reach_ratio * stature;
+}
+
+// ---------------------------------------------------------------- input ---
+
+bool Tracker::load(const TrackerInput& in, PoseResult& out) {
+  grid_ = in.grid;
+  ids_.clear();
+  if (options_.use_hull && in.hull != nullptr) {
+    HULLCAP_CHECK(in.hull->spec() == in.grid, "tracker input: hull grid differs from input grid");
+    const auto& words = in.hull->words();
+    for (std::size_t w = 0; w < words.size(); ++w) {
+      std::uint64_t bits = words[w];
+      while (bits != 0) {
+        ids_.push_back(
+            static_cast<std::uint32_t>(w * 64 + static_cast<unsigned>(std::countr_zero(bits))));
+        bits &= bits - 1;
+      }
+    }
+  } else {
+    ids_.assign(in.visible.begin(), in.visible.end());
+  }
+  voxel_centres(grid_, ids_, pts_);
+  active_.assign(ids_.size(), 1);
+  skin_ids_.assign(in.skin.begin(), in.skin.end());
+  voxel_centres(grid_, skin_ids_, skin_pts_);
+  out.active_voxels = static_cast<int>(ids_.size());
+
+  if (static_cast<int>(ids_.size()) < options_.min_voxels) {
+    out.reason = "too few voxels (nobody in the volume)";
+    return false;
+  }
+  // Voxels on the box's side or top faces: the person is cut by the volume.
+  int edge = 0;
+  float top = -std::numeric_limits<float>::max();
+  const auto nx = static_cast<std::uint32_t>(grid_.nx);
+  const auto ny = static_cast<std::uint32_t>(grid_.ny);
+  const auto nz = static_cast<std::uint32_t>(grid_.nz);
+  for (std::size_t k = 0; k < ids_.size(); ++k) {
+    const std::uint32_t i = ids_[k];
+    const std::uint32_t x = i % nx;
+    const std::uint32_t r = i / nx;
+    const std::uint32_t y = r % ny;
+    const std::uint32_t z = r / ny;
+    edge += (x == 0 || y == 0 || x + 1 == nx || y + 1 == ny || z + 1 == nz) ? 1 : 0;
+    top = std::max(top, pts_[k].z());
+  }
+  if (edge > options_.max_edge_voxels) {
+    out.reason = "person at the edge of the volume";
+    return false;
+  }
+  stature_now_ = static_cast<double>(top) + 0.5 * grid_.voxel_size().z() - grid_.min.z();
+  return true;
+}
+
+// --------------------------------------------------------- set helpers ---
+
+void Tracker::gather_sphere(const Vec3& c, double r, std::vector<std::uint32_t>& out) const {
+  out.clear();
+  const Point3f cf = c.cast<float>();
+  const auto r2 = static_cast<float>(r * r);
+  for (std::size_t k = 0; k < pts_.size(); ++k) {
+    if (active_[k] != 0 && (pts_[k] - cf).squaredNorm() <= r2) {
+      out.push_back(static_cast<std::uint32_t>(k));
+    }
+  }
+}
+
+void Tracker::deactivate(std::span<const std::uint32_t> members) {
+  for (std::uint32_t k : members) active_[k] = 0;
+}
+
+Eigen::Vector3d Tracker::centroid_of(std::span<const std::uint32_t> members) const {
+  if (members.empty()) return Vec3::Zero();
+  Vec3 s = Vec3::Zero();
+  for (std::uint32_t k : members) s += pts_[k].cast<double>();
+  return s / static_cast<double>(members.size());
+}
+
+Inertia Tracker::inertia_of(std::span<const std::uint32_t> members) const {
+  tmp_pts_.clear();
+  for (std::uint32_t k : members) tmp_pts_.push_back(pts_[k]);
+  return inertia(tmp_pts_);
+}
+
+void Tracker::component_containing(std::span<const std::uint32_t> members, const Vec3& p,
+                                   std::vector<std::uint32_t>& out) {
+  out.clear();
+  if (members.empty()) return;
+  tmp_ids_.clear();
+  for (std::uint32_t k : members) tmp_ids_.push_back(ids_[k]);
+  labeler_.label(grid_, tmp_ids_, comps_);
+  // The component holding the member nearest to p.
+  std::size_t best = 0;
+  float best_d = std::numeric_limits<float>::max();
+  const Point3f q = p.cast<float>();
+  for (std::size_t c = 0; c < comps_.count(); ++c) {
+    for (std::uint32_t m : comps_.component(c)) {
+      const float d = (pts_[members[m]] - q).squaredNorm();
+      if (d < best_d) {
+        best_d = d;
+        best = c;
+      }
+    }
+  }
+  for (std::uint32_t m : comps_.component(best)) out.push_back(members[m]);
+  std::sort(out.begin(), out.end());
+}
+
+void Tracker::forearm_set(const Vec3& hand, std::vector<std::uint32_t>& out) {
+  gather_sphere(hand, body_.forearm, set_e_);
+  component_containing(set_e_, hand, out);
+}
+
+Eigen::Vector3d Tracker::elbow_from(std::span<const std::uint32_t> farm, const Vec3& hand) const {
+  const double len = options_.hand_to_elbow_ratio > 0 ? options_.hand_to_elbow_ratio * body_.stature
+                                                      : body_.forearm;
+  if (farm.size() < 3) return hand - Vec3::UnitZ() * len;
+  const Inertia in = inertia_of(farm);
+  Vec3 axis = in.principal();
+  if (axis.dot(in.centroid - hand) < 0) axis = -axis;
+  return hand + axis * len;
+}
+
+// ----------------------------------------------------------------- head ---
+
+bool Tracker::fit_head(bool init, PoseResult& out) {
+  labeler_.label(grid_, skin_ids_, comps_, static_cast<std::size_t>(options_.min_skin_component));
+  if (comps_.count() == 0) {
+    out.reason = "no skin component (face not seen)";
+    return false;
+  }
+  int face = -1;
+  if (init) {
+    // Section 5: the face is the top-most skin component.
+    float best_top = -std::numeric_limits<float>::max();
+    for (std::size_t c = 0; c < comps_.count(); ++c) {
+      float top = -std::numeric_limits<float>::max();
+      for (std::uint32_t m : comps_.component(c)) top = std::max(top, skin_pts_[m].z());
+      if (top > best_top) {
+        best_top = top;
+        face = static_cast<int>(c);
+      }
+    }
+  } else {
+    face = nearest_component(comps_, skin_pts_, face_.points);
+  }
+  if (face < 0) {
+    out.reason = "no face component";
+    return false;
+  }
+  face_comp_ = face;
+  new_face_.points.clear();
+  const auto members = comps_.component(static_cast<std::size_t>(face));
+  Vec3 face_c = Vec3::Zero();
+  for (std::uint32_t m : members) face_c += skin_pts_[m].cast<double>();
+  face_c /= static_cast<double>(members.size());
+  // Keep at most 64 face points for the next frame's nearest-component test.
+  const std::size_t stride = std::max<std::size_t>(1, members.size() / 64);
+  for (std::size_t k = 0; k < members.size(); k += stride) {
+    new_face_.points.push_back(skin_pts_[members[k]]);
+  }
+  new_face_.centroid = face_c;
+  if (init) {
+    if (face_c.z() < 0.7 * body_.stature + grid_.min.z()) {
+      out.reason = "face too low for the initialisation pose";
+      return false;
+    }
+  } else if ((face_c - face_.centroid).norm() > options_.max_face_jump) {
+    out.reason = "face jumped";
+    return false;
+  }
+
+  // Section 4.1: sphere fitting from the face centroid.
+  Vec3 c = face_c;
+  int it = 0;
+  for (; it < options_.head_max_iterations; ++it) {
+    gather_sphere(c, body_.head_radius, set_a_);
+    if (set_a_.empty()) break;
+    const Vec3 next = centroid_of(set_a_);
+    const double step = (next - c).norm();
+    c = next;
+    if (step < options_.epsilon_head) {
+      ++it;
+      break;
+    }
+  }
+  out.head_iterations = it;
+  gather_sphere(c, body_.head_radius, set_a_);
+  if (static_cast<int>(set_a_.size()) < options_.min_component) {
+    out.reason = "head sphere holds no voxels";
+    return false;
+  }
+  if (init && options_.use_hull && options_.min_head_fill > 0) {
+    // A head fills its sphere; a raised hand taken for the face does not.
+    const Eigen::Vector3d vs = grid_.voxel_size();
+    const double r = body_.head_radius;
+    const double fill =
+        static_cast<double>(set_a_.size()) * vs.prod() / (4.0 / 3.0 * 3.14159265358979 * r * r * r);
+    if (fill < options_.min_head_fill) {
+      out.reason = "top skin blob is not a head (hands above the head?)";
+      return false;
+    }
+  }
+  const Inertia in = inertia_of(set_a_);
+  const Vec3 ref = init ? Vec3::UnitZ() : prev_.head_axis;
+  Vec3 axis = in.principal();
+  // A nearly round set has no reliable principal axis: keep the reference.
+  if (in.eigenvalues[0] < 1.1 * in.eigenvalues[1]) axis = ref;
+  if (axis.dot(ref) < 0) axis = -axis;
+  cur_.head_centre = c;
+  cur_.head_axis = axis;
+  J(cur_.j, Joint::kHeadTop) = c + axis * body_.head_radius;
+  cur_.b = c - axis * body_.head_radius;
+  J(cur_.j, Joint::kNeck) = cur_.b - axis * options_.neck_drop_ratio * body_.stature;
+  cur_.b2f = orthogonal_unit(face_c - c, axis, prev_.b2f);
+  deactivate(set_a_);
+  return true;
+}
+
+// ---------------------------------------------------------------- torso ---
+
+bool Tracker::fit_torso(bool init, PoseResult& out) {
+  const Vec3 b = cur_.b;
+  set_b_.clear();
+  for (std::size_t k = 0; k < pts_.size(); ++k) {
+    if (active_[k] != 0) set_b_.push_back(static_cast<std::uint32_t>(k));
+  }
+  Vec3 d = init ? unit_or(centroid_of(set_b_) - b, -Vec3::UnitZ())
+                : unit_or(prev_.p - prev_.b, -Vec3::UnitZ());
+  int it = 0;
+  for (; it < options_.torso_max_iterations; ++it) {
+    const Cylinder cyl{b, d, body_.torso_length, body_.torso_radius};
+    set_c_.clear();
+    for (std::uint32_t k : set_b_) {
+      if (cyl.contains(pts_[k].cast<double>())) set_c_.push_back(k);
+    }
+    set_b_.swap(set_c_);
+    if (set_b_.empty()) break;
+    const Vec3 cog = centroid_of(set_b_);
+    // The paper's stop test (centroid near the axis of the cylinder used);
+    // the axis then follows the centroid so that the test can be met with
+    // the cap anchored at B (see README).
+    const double off = cyl.distance_to_axis(cog);
+    d = unit_or(cog - b, d);
+    if (off < options_.epsilon_torso) {
+      ++it;
+      break;
+    }
+  }
+  out.torso_iterations = it;
+  if (static_cast<int>(set_b_.size()) < options_.min_component) {
+    out.reason = "torso cylinder holds no voxels";
+    return false;
+  }
+  cur_.t2d = d;
+  cur_.p = b + d * body_.torso_length;
+  const double pr =
+      options_.pelvis_ratio > 0 ? options_.pelvis_ratio * body_.stature : body_.torso_length;
+  J(cur_.j, Joint::kPelvis) = b + d * pr;
+  cur_.b2f = orthogonal_unit(cur_.b2f, d, prev_.b2f);
+  cur_.l2r = unit_or(d.cross(cur_.b2f), prev_.l2r);
+  deactivate(set_b_);
+  return true;
+}
+
+// ---------------------------------------------------------------- hands ---
+
+bool Tracker::fit_hands(bool init, PoseResult& out) {
+  // V_hand: skin voxels outside the face within the reach sphere at B.
+  const Point3f bf = cur_.b.cast<float>();
+  const auto reach2 = static_cast<float>(body_.reach * body_.reach);
+  tmp_ids_.clear();
+  hand_skin_.clear();  // skin positions of the candidates
+  for (std::size_t c = 0; c < comps_.count(); ++c) {
+    if (static_cast<int>(c) == face_comp_) continue;
+    for (std::uint32_t m : comps_.component(c)) {
+      if ((skin_pts_[m] - bf).squaredNorm() <= reach2) hand_skin_.push_back(m);
+    }
+  }
+  std::sort(hand_skin_.begin(), hand_skin_.end());
+  for (std::uint32_t m : hand_skin_) tmp_ids_.push_back(skin_ids_[m]);
+  Components& hands = hand_comps_;
+  labeler_.label(grid_, tmp_ids_, hands, static_cast<std::size_t>(options_.min_skin_component));
+  auto hand_centre = [&](std::size_t c) {
+    Vec3 s = Vec3::Zero();
+    for (std::uint32_t m : hands.component(c)) s += skin_pts_[hand_skin_[m]].cast<double>();
+    return Vec3(s / static_cast<double>(hands.size(c)));
+  };
+  auto hand_distance = [&](std::size_t c, const Vec3& p) {
+    double best = std::numeric_limits<double>::max();
+    for (std::uint32_t m : hands.component(c)) {
+      best = std::min(best, (skin_pts_[hand_skin_[m]].cast<double>() - p).norm());
+    }
+    return best;
+  };
+
+  Vec3& hl = J(cur_.j, Joint::kHandL);
+  Vec3& hr = J(cur_.j, Joint::kHandR);
+  Vec3& el = J(cur_.j, Joint::kElbowL);
+  Vec3& er = J(cur_.j, Joint::kElbowR);
+  const Vec3 phl = J(prev_.j, Joint::kHandL);
+  const Vec3 phr = J(prev_.j, Joint::kHandR);
+  const Vec3 pel = J(prev_.j, Joint::kElbowL);
+  const Vec3 per = J(prev_.j, Joint::kElbowR);
+  bool seen_l = false;
+  bool seen_r = false;
+
+  if (hands.count() >= 2) {
+    const Vec3 h0 = hand_centre(0);
+    const Vec3 h1 = hand_centre(1);
+    std::vector<std::uint32_t>& f0 = set_a_;
+    std::vector<std::uint32_t>& f1 = set_c_;
+    forearm_set(h0, f0);
+    forearm_set(h1, f1);
+    const bool collide = intersects(f0, f1);
+    if (init && collide) {
+      out.reason = "forearms not distinct (initialisation needs two)";
+      return false;
+    }
+    bool zero_right = false;
+    if (init) {
+      zero_right = (h0 - cur_.b).dot(cur_.l2r) > (h1 - cur_.b).dot(cur_.l2r);
+    } else {
+      const double keep = (h0 - phr).norm() + (h1 - phl).norm();
+      const double swap = (h0 - phl).norm() + (h1 - phr).norm();
+      zero_right = keep < swap;
+      if (collide) {
+        // Section 4.3: sides from the constant forearm length.
+        const double farm = body_.forearm;
+        auto is_right = [&](const Vec3& h) {
+          return std::abs((h - per).norm() - farm) < std::abs((h - pel).norm() - farm);
+        };
+        const bool r0 = is_right(h0);
+        const bool r1 = is_right(h1);
+        if (r0 != r1) zero_right = r0;
+      }
+    }
+    hr = zero_right ? h0 : h1;
+    hl = zero_right ? h1 : h0;
+    if (!collide) {
+      const Vec3 e0 = elbow_from(f0, h0);
+      const Vec3 e1 = elbow_from(f1, h1);
+      er = zero_right ? e0 : e1;
+      el = zero_right ? e1 : e0;
+      deactivate(f0);
+      deactivate(f1);
+      out.hands = HandsCase::kTwoDistinct;
+    } else {
+      // Point-to-line split of both forearms by the previous elbows.
+      set_union(f0, f1, set_b_);
+      set_d_.clear();
+      set_e_.clear();
+      const Point3f hrf = hr.cast<float>();
+      const Point3f hlf = hl.cast<float>();
+      const Point3f erf = per.cast<float>();
+      const Point3f elf = pel.cast<float>();
+      for (std::uint32_t k : set_b_) {
+        const bool right =
+            distance_to_segment_sq(pts_[k], hrf, erf) < distance_to_segment_sq(pts_[k], hlf, elf);
+        (right ? set_d_ : set_e_).push_back(k);
+      }
+      er = elbow_from(set_d_, hr);
+      el = elbow_from(set_e_, hl);
+      deactivate(set_b_);
+      out.hands = HandsCase::kTwoColliding;
+    }
+    seen_l = seen_r = true;
+  } else if (hands.count() == 1) {
+    if (init) {
+      out.reason = "one hand blob (initialisation needs two distinct hands)";
+      return false;
+    }
+    const Vec3 h = hand_centre(0);
+    const bool joined = hand_distance(0, phl) < options_.join_distance &&
+                        hand_distance(0, phr) < options_.join_distance;
+    forearm_set(h, set_b_);
+    if (joined) {
+      hl = hr = h;
+      // Split by the plane through the hands orthogonal to [E_r, E_l].
+      const Point3f n = unit_or(per - pel, cur_.l2r).cast<float>();
+      const Point3f hf = h.cast<float>();
+      set_d_.clear();
+      set_e_.clear();
+      for (std::uint32_t k : set_b_) ((pts_[k] - hf).dot(n) > 0 ? set_d_ : set_e_).push_back(k);
+      er = elbow_from(set_d_, h);
+      el = elbow_from(set_e_, h);
+      seen_l = seen_r = true;
+      out.hands = HandsCase::kJoined;
+    } else {
+      const bool right = hand_distance(0, phr) < hand_distance(0, phl);
+      (right ? hr : hl) = h;
+      (right ? er : el) = elbow_from(set_b_, h);
+      (right ? seen_r : seen_l) = true;
+      out.hands = HandsCase::kOne;
+    }
+    deactivate(set_b_);
+  } else {
+    if (init) {
+      out.reason = "no hands seen (initialisation needs two distinct hands)";
+      return false;
+    }
+    out.hands = HandsCase::kNone;
+  }
+  for (Joint k : {Joint::kHandL, Joint::kElbowL}) carry(k, seen_l);
+  for (Joint k : {Joint::kHandR, Joint::kElbowR}) carry(k, seen_r);
+  return true;
+}
+
+void Tracker::carry(Joint k, bool seen) {
+  int& c = cur_.carried[static_cast<std::size_t>(idx(k))];
+  c = seen ? 0 : c + 1;
+}
+
+// ------------------------------------------------------------ shoulders ---
+
+void Tracker::fit_shoulders() {
+  gather_sphere(cur_.b, body_.reach, set_a_);
+  tmp_ids_.clear();
+  for (std::uint32_t k : set_a_) tmp_ids_.push_back(ids_[k]);
+  labeler_.label(grid_, tmp_ids_, comps_, static_cast<std::size_t>(options_.min_component));
+  tmp_pts_.clear();
+  for (std::uint32_t k : set_a_) tmp_pts_.push_back(pts_[k]);
+  const double drop = options_.shoulder_drop_ratio * body_.stature;
+  const double half = options_.shoulder_half_width_ratio * body_.stature;
+  used_.assign(comps_.count(), 0);
+  for (int side = 0; side < 2; ++side) {
+    const bool right = side == 1;
+    const Vec3 e = J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL);
+    // Where the shoulder sits on the torso frame (anthropometric prior).
+    const Vec3 prior = cur_.b + cur_.t2d * drop + cur_.l2r * (right ? half : -half);
+    Vec3 target = prior;
+    const int c = nearest_component(comps_, tmp_pts_, e);
+    if (c >= 0) {
+      Vec3 s = Vec3::Zero();
+      for (std::uint32_t m : comps_.component(static_cast<std::size_t>(c))) {
+        s += tmp_pts_[m].cast<double>();
+      }
+      const Vec3 cog = s / static_cast<double>(comps_.size(static_cast<std::size_t>(c)));
+      const Vec3 paper = e + unit_or(cog - e, prior - e) * body_.arm;
+      const double w = options_.shoulder_prior_weight;
+      target = (1 - w) * paper + w * prior;
+      used_[static_cast<std::size_t>(c)] = 1;
+    }
+    J(cur_.j, right ? Joint::kShoulderR : Joint::kShoulderL) =
+        e + unit_or(target - e, Vec3::UnitZ()) * body_.arm;
+  }
+  for (std::size_t c = 0; c < comps_.count(); ++c) {
+    if (used_[c] == 0) continue;
+    for (std::uint32_t m : comps_.component(c)) active_[set_a_[m]] = 0;
+  }
+}
+
+// ----------------------------------------------------------------- legs ---
+
+bool Tracker::fit_legs(bool init, PoseResult& out) {
+  const Vec3 up = -cur_.t2d;
+  if (init) {
+    // Section 5: two foot components below L_stat / 8 give coarse legs.
+    const double zmax = grid_.min.z() + options_.feet_height_ratio * body_.stature;
+    set_a_.clear();
+    tmp_ids_.clear();
+    for (std::size_t k = 0; k < pts_.size(); ++k) {
+      if (active_[k] != 0 && pts_[k].z() < zmax) {
+        set_a_.push_back(static_cast<std::uint32_t>(k));
+        tmp_ids_.push_back(ids_[k]);
+      }
+    }
+    labeler_.label(grid_, tmp_ids_, comps_, static_cast<std::size_t>(options_.min_component));
+    if (comps_.count() < 2) {
+      out.reason = "feet joined (initialisation needs two foot components)";
+      return false;
+    }
+    const Vec3 p = cur_.p;
+    Vec3 foot[2];
+    for (int c = 0; c < 2; ++c) {
+      Vec3 s = Vec3::Zero();
+      for (std::uint32_t m : comps_.component(static_cast<std::size_t>(c))) {
+        s += pts_[set_a_[m]].cast<double>();
+      }
+      foot[c] = s / static_cast<double>(comps_.size(static_cast<std::size_t>(c)));
+    }
+    const bool zero_right = (foot[0] - p).dot(cur_.l2r) > (foot[1] - p).dot(cur_.l2r);
+    for (int side = 0; side < 2; ++side) {
+      const bool right = side == 1;
+      const Vec3 v = foot[(right == zero_right) ? 0 : 1] - p;
+      const double n = std::max(v.norm(), 1e-6);
+      J(prev_.j, right ? Joint::kHipR : Joint::kHipL) = p;
+      J(prev_.j, right ? Joint::kKneeR : Joint::kKneeL) = p + v * body_.thigh / n;
+      J(prev_.j, right ? Joint::kFootR : Joint::kFootL) = p + v * (body_.thigh + body_.calf) / n;
+    }
+  }
+  // Section 4.5: point-to-line mapping onto the previous leg segments.
+  const Point3f seg[4][2] = {
+      {J(prev_.j, Joint::kHipL).cast<float>(), J(prev_.j, Joint::kKneeL).cast<float>()},
+      {J(prev_.j, Joint::kKneeL).cast<float>(), J(prev_.j, Joint::kFootL).cast<float>()},
+      {J(prev_.j, Joint::kHipR).cast<float>(), J(prev_.j, Joint::kKneeR).cast<float>()},
+      {J(prev_.j, Joint::kKneeR).cast<float>(), J(prev_.j, Joint::kFootR).cast<float>()}};
+  const int nseg = 4;
+  const auto max2 = static_cast<float>(options_.leg_max_distance * options_.leg_max_distance);
+  const Point3f pf = cur_.p.cast<float>();
+  const Point3f upf = up.cast<float>();
+  for (auto& s : leg_sets_) s.clear();
+  for (std::size_t k = 0; k < pts_.size(); ++k) {
+    if (active_[k] == 0) continue;
+    // Remains of the torso above the pelvis cap are not legs.
+    if ((pts_[k] - pf).dot(upf) > 0.05F) continue;
+    int best = -1;
+    float best_d = max2;
+    for (int s = 0; s < nseg; ++s) {
+      const float d = distance_to_segment_sq(pts_[k], seg[s][0], seg[s][1]);
+      if (d < best_d) {
+        best_d = d;
+        best = s;
+      }
+    }
+    if (best >= 0)
+      leg_sets_[static_cast<std::size_t>(best)].push_back(static_cast<std::uint32_t>(k));
+  }
+  const auto min_c = static_cast<std::size_t>(options_.min_component);
+  bool any = false;
+  for (int side = 0; side < 2; ++side) {
+    const bool right = side == 1;
+    const auto& thigh = leg_sets_[static_cast<std::size_t>(2 * side)];
+    const auto& calf = leg_sets_[static_cast<std::size_t>(2 * side + 1)];
+    const Joint hip_j = right ? Joint::kHipR : Joint::kHipL;
+    const Joint knee_j = right ? Joint::kKneeR : Joint::kKneeL;
+    const Joint foot_j = right ? Joint::kFootR : Joint::kFootL;
+    if (calf.size() < min_c) {
+      for (Joint k : {hip_j, knee_j, foot_j}) carry(k, false);
+      continue;
+    }
+    any = true;
+    // The calf set holds the foot too. Its sole (the farthest voxels along
+    // the calf axis) anchors the ankle at ankle_height above it; the axis
+    // itself comes from the calf without the foot (see README).
+    const Vec3 thigh_c = thigh.size() >= min_c ? centroid_of(thigh) : J(prev_.j, hip_j);
+    const Inertia ic0 = inertia_of(calf);
+    Vec3 axis = ic0.principal();
+    if (axis.dot(ic0.centroid - thigh_c) < 0) axis = -axis;  // towards the foot
+    float t_max = -std::numeric_limits<float>::max();
+    const Point3f c0 = ic0.centroid.cast<float>();
+    const Point3f a0 = axis.cast<float>();
+    for (std::uint32_t k : calf) t_max = std::max(t_max, (pts_[k] - c0).dot(a0));
+    const auto clear = static_cast<float>(options_.foot_clear_ratio * body_.stature);
+    set_e_.clear();
+    for (std::uint32_t k : calf) {
+      if ((pts_[k] - c0).dot(a0) < t_max - clear) set_e_.push_back(k);
+    }
+    const Inertia ic = set_e_.size() >= min_c ? inertia_of(set_e_) : ic0;
+    Vec3 shank = ic.principal();
+    if (shank.dot(axis) < 0) shank = -shank;
+    float s_max = -std::numeric_limits<float>::max();
+    const Point3f c1 = ic.centroid.cast<float>();
+    const Point3f a1 = shank.cast<float>();
+    for (std::uint32_t k : calf) s_max = std::max(s_max, (pts_[k] - c1).dot(a1));
+    const Vec3 foot = ic.centroid + shank * (static_cast<double>(s_max) -
+                                             options_.ankle_height_ratio * body_.stature);
+    const Vec3 knee = foot - shank * body_.calf;
+    Vec3 hip_far = J(prev_.j, hip_j);
+    if (thigh.size() >= min_c) {
+      const Inertia it = inertia_of(thigh);
+      auto [t0, t1] = it.extrema();
+      hip_far = (t0 - ic.centroid).norm() > (t1 - ic.centroid).norm() ? t0 : t1;
+    }
+    J(cur_.j, foot_j) = foot;
+    J(cur_.j, knee_j) = knee;
+    J(cur_.j, hip_j) = knee + unit_or(hip_far - knee, up) * body_.thigh;
+    for (Joint k : {hip_j, knee_j, foot_j}) carry(k, true);
+  }
+  if (init && !any) {
+    out.reason = "legs not found";
+    return false;
+  }
+  return true;
+}
+
+// ------------------------------------------------------------ the frame ---
+
+bool Tracker::estimate(bool init, PoseResult& out) {
+  cur_ = prev_;
+  if (init) cur_.carried.fill(0);
+  std::fill(active_.begin(), active_.end(), 1);
+  if (!fit_head(init, out)) return false;
+  if (!fit_torso(init, out)) return false;
+  if (!fit_hands(init, out)) return false;
+  fit_shoulders();
+  if (init) {
+    // Legs initialisation writes coarse guesses into prev_.
+    prev_.j = cur_.j;
+  }
+  if (!fit_legs(init, out)) return false;
+  return true;
+}
+
+bool Tracker::bones_plausible() const {
+  // Bones not fixed by construction: neck-shoulder and pelvis-hip.
+  int bad = 0;
+  for (std::size_t b = 0; b < kBones.size(); ++b) {
+    const auto [a, c] = kBones[b];
+    const bool free_bone =
+        (a == Joint::kNeck && (c == Joint::kShoulderL || c == Joint::kShoulderR)) ||
+        a == Joint::kPelvis;
+    if (!free_bone || bone_ref_[b] <= 0) continue;
+    const double len = (J(cur_.j, c) - J(cur_.j, a)).norm();
+    if (std::abs(len - bone_ref_[b]) > options_.bone_tolerance * bone_ref_[b] + 0.05) ++bad;
+  }
+  return bad < 2;
+}
+
+PoseResult Tracker::update(const TrackerInput& in) {
+  PoseResult out;
+  out.frame = in.frame;
+  out.state = ever_tracked_ ? TrackState::kLost : TrackState::kInit;
+  bool ok = load(in, out);
+  if (ok && !have_track_) {
+    if (stature_now_ < options_.min_stature || stature_now_ > options_.max_stature) {
+      out.reason = "height out of range for the initialisation pose";
+      ok = false;
+    } else {
+      set_body(stature_now_);
+      ok = estimate(true, out);
+      if (ok) {
+        for (std::size_t b = 0; b < kBones.size(); ++b) {
+          bone_ref_[b] = (J(cur_.j, kBones[b][1]) - J(cur_.j, kBones[b][0])).norm();
+        }
+        frames_since_init_ = 0;
+        stature_sum_ = 0;
+        filter_.reset();
+      }
+    }
+  } else if (ok) {
+    ok = estimate(false, out);
+    if (ok && !bones_plausible()) {
+      out.reason = "bone lengths violated";
+      ok = false;
+    }
+  }
+  if (ok) {
+    have_track_ = true;
+    ever_tracked_ = true;
+    prev_ = cur_;
+    face_ = new_face_;
+    out.state = TrackState::kTracking;
+    // Refine the body dimensions over the first frames of a track (while the
+    // person stands about as tall as at initialisation), then keep them.
+    if (frames_since_init_ < options_.refine_frames &&
+        std::abs(stature_now_ - body_.stature) < 0.05 * body_.stature) {
+      stature_sum_ += stature_now_;
+      ++frames_since_init_;
+      set_body(stature_sum_ / frames_since_init_);
+    }
+  } else {
+    have_track_ = false;
+  }
+  out.has_joints = ever_tracked_;
+  out.body = body_;
+  out.back_to_front = prev_.b2f;
+  out.left_to_right = prev_.l2r;
+  if (ever_tracked_) {
+    out.joints = prev_.j;
+    for (int k = 0; k < kNumJoints; ++k) {
+      out.tracked[static_cast<std::size_t>(k)] =
+          ok && prev_.carried[static_cast<std::size_t>(k)] <= options_.max_carry_frames;
+    }
+    if (options_.filter) {
+      out.joints = ok ? filter_.apply(prev_.j, 1.0 / options_.fps) : out.joints;
+    }
+  }
+  if (!ok) filter_.reset();
+  return out;
+}
+
+}  // namespace hullcap

@@ -1,0 +1,215 @@
+// The pose tracker of Michoud et al. (sections 3-5): automatic initialisation
+// and per-frame tracking of the 15 joints from the carved hull and its skin
+// voxels, with loss detection and re-initialisation. Pure algorithm: no
+// threads, no flow graph; one instance per voxel stream, frames in order.
+#pragma once
+
+#include "actors/tracking/one_euro.hpp"
+#include "runtime/core/joints.hpp"
+#include "runtime/geometry/voxel_grid.hpp"
+#include "runtime/poses/poses_io.hpp"
+#include "runtime/voxelset/components.hpp"
+#include "runtime/voxelset/voxel_set.hpp"
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace hullcap {
+
+struct TrackerOptions {
+  // Active set: true = every carved voxel (the solid hull), false = the
+  // visible surface voxels only (the paper's V_all). The solid hull gives
+  // centroids and inertia axes on the limbs' axes rather than on their
+  // camera-facing skin, so it is the default.
+  bool use_hull = true;
+
+  // Anthropometric ratios of the standing height L_stat (paper, section 5).
+  double head_radius_ratio = 1.0 / 16;  // R_head / L_stat
+  double torso_length_ratio = 3.0 / 8;  // L_torso / L_stat: cylinder used to segment the torso
+  double torso_radius_ratio = 0.085;    // R_torso / L_stat (not in the paper; see README)
+  double forearm_ratio = 1.0 / 6;       // L_farm / L_stat: sphere that collects a forearm
+  double arm_ratio = 1.0 / 6;           // L_arm / L_stat: elbow to shoulder
+  double thigh_ratio = 1.0 / 4;         // L_thigh / L_stat
+  double calf_ratio = 1.0 / 4;          // L_calf / L_stat
+  double reach_ratio = 0.5;             // radius of the hands / arms sphere at B, / L_stat
+  double feet_height_ratio = 1.0 / 8;   // feet components at init lie below this, / L_stat
+
+  // Offsets from the shape features the paper finds (sphere/axis
+  // intersections, cap centres, ellipsoid extrema) to the internal joint
+  // centres of the truth skeleton, as ratios of L_stat (Winter's
+  // anthropometric segment table; see README). 0 = the paper as written.
+  double neck_drop_ratio = 0.0;    // neck = B moved this far down the head axis
+  double pelvis_ratio = 0.30;      // pelvis = B + D_t2d * this * L_stat (paper: torso_length_ratio)
+  double hand_to_elbow_ratio = 0;  // hand centre to elbow (0 = forearm_ratio)
+  double ankle_height_ratio = 0.039;  // ankle above the sole (Winter), / L_stat
+  double foot_clear_ratio = 0.08;  // calf axis from calf voxels this far above the sole, / L_stat
+  // Shoulders: the paper's S = E + unit(Cog(V_arm) - E) * L_arm, pulled
+  // towards an anthropometric prior on the torso frame by this weight.
+  double shoulder_prior_weight = 0;         // 0 = the paper, 1 = the prior's direction only
+  double shoulder_drop_ratio = 0.052;       // prior: shoulders this far below B along D_t2d
+  double shoulder_half_width_ratio = 0.12;  // prior: and this far to either side along D_l2r
+
+  // Initialisation: the head sphere must be at least this full of hull
+  // voxels (fraction of its volume; hull input only), which tells the face
+  // from a hand raised above the head.
+  double min_head_fill = 0.5;
+
+  // Iterative fits.
+  double epsilon_head = 0.001;  // m: head sphere centre step that ends the fit
+  int head_max_iterations = 20;
+  double epsilon_torso = 0.002;  // m: lower cap step (and axis-to-centroid distance) that ends it
+  int torso_max_iterations = 20;
+
+  // Sets and components.
+  int min_skin_component = 4;     // voxels: smaller skin components are noise
+  int min_component = 8;          // voxels: smaller shape components are noise
+  double join_distance = 0.12;    // m: both previous hands this close to one blob = joined hands
+  double leg_max_distance = 0.3;  // m: voxels farther from every leg segment are not legs
+
+  // Loss of track and re-initialisation.
+  int min_voxels = 200;          // fewer carved voxels: nobody there (state lost / init)
+  int max_edge_voxels = 20;      // more voxels on the box's side faces: person leaving it
+  double max_face_jump = 0.3;    // m: the face moving farther between frames is a loss
+  double bone_tolerance = 0.35;  // fraction: a torso / head bone off by more is a loss
+  double min_stature = 1.0;      // m: shorter L_stat at init is not a standing person
+  double max_stature = 2.3;      // m
+  int max_carry_frames = 15;     // frames a hidden hand / leg keeps its last estimate as tracked
+  int refine_frames = 30;        // frames after init over which L_stat is averaged
+
+  bool filter = false;  // One-Euro smoothing of the output joints (off for evaluation)
+  OneEuroOptions one_euro{};
+  double fps = 30;  // frames per second of the input (for the filter)
+
+  // Throws hullcap::Error naming the first invalid field.
+  void check() const;
+};
+
+// One frame's voxel sets; trivially built from ReconstructionSets
+// (actors/visibility): {sets.grid, &sets.hull, sets.visible, sets.skin}.
+struct TrackerInput {
+  GridSpec grid;
+  const Occupancy* hull = nullptr;         // all carved voxels; null = use visible only
+  std::span<const std::uint32_t> visible;  // visible surface voxels, sorted ids
+  std::span<const std::uint32_t> skin;     // skin voxels (subset of visible), sorted ids
+  int frame = 0;
+};
+
+enum class HandsCase { kNone, kTwoDistinct, kTwoColliding, kJoined, kOne };
+std::string_view to_string(HandsCase c);
+
+// Body dimensions in use (metres), from L_stat at initialisation.
+struct Anthropometry {
+  double stature = 0;  // L_stat
+  double head_radius = 0;
+  double torso_length = 0;
+  double torso_radius = 0;
+  double forearm = 0;
+  double arm = 0;
+  double thigh = 0;
+  double calf = 0;
+  double reach = 0;
+};
+
+struct PoseResult {
+  int frame = 0;
+  TrackState state = TrackState::kInit;
+  bool has_joints = false;  // false until the first initialisation
+  Joints15 joints{};        // DESIGN order, world metres, z up
+  std::array<bool, kNumJoints> tracked{};
+  // Diagnostics.
+  HandsCase hands = HandsCase::kNone;
+  int head_iterations = 0;
+  int torso_iterations = 0;
+  int active_voxels = 0;
+  const char* reason = "";  // why the frame is init / lost (static string)
+  Anthropometry body{};
+  Eigen::Vector3d back_to_front = Eigen::Vector3d::Zero();  // D_b2f
+  Eigen::Vector3d left_to_right = Eigen::Vector3d::Zero();  // D_l2r (towards the subject's right)
+};
+
+class Tracker {
+ public:
+  explicit Tracker(const TrackerOptions& options = {});
+  // Processes the next frame. Never throws on bad data (empty sets, a person
+  // leaving the volume): the state and reason say what happened.
+  PoseResult update(const TrackerInput& input);
+  // Forgets the track: the next frame initialises again.
+  void reset();
+  [[nodiscard]] const TrackerOptions& options() const { return options_; }
+
+ private:
+  struct Face {
+    std::vector<Point3f> points;
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  };
+  struct Pose {
+    Joints15 j{};
+    Eigen::Vector3d head_centre = Eigen::Vector3d::Zero();
+    Eigen::Vector3d head_axis = Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d b2f = Eigen::Vector3d::UnitX();
+    Eigen::Vector3d l2r = -Eigen::Vector3d::UnitY();
+    Eigen::Vector3d t2d = -Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();  // paper's B (before the neck offset)
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();  // lower cap centre of the torso cylinder
+    std::array<int, kNumJoints> carried{};        // frames each joint has been carried over
+  };
+
+  bool load(const TrackerInput& in, PoseResult& out);
+  bool estimate(bool init, PoseResult& out);
+  bool fit_head(bool init, PoseResult& out);
+  bool fit_torso(bool init, PoseResult& out);
+  bool fit_hands(bool init, PoseResult& out);
+  void fit_shoulders();
+  void carry(Joint k, bool seen);
+  bool fit_legs(bool init, PoseResult& out);
+  bool bones_plausible() const;
+  void set_body(double stature);
+  void finish(PoseResult& out);
+
+  // Active-set helpers (positions into pts_).
+  void gather_sphere(const Eigen::Vector3d& c, double r, std::vector<std::uint32_t>& out) const;
+  void deactivate(std::span<const std::uint32_t> members);
+  void component_containing(std::span<const std::uint32_t> members, const Eigen::Vector3d& p,
+                            std::vector<std::uint32_t>& out);
+  void forearm_set(const Eigen::Vector3d& hand, std::vector<std::uint32_t>& out);
+  Eigen::Vector3d elbow_from(std::span<const std::uint32_t> farm,
+                             const Eigen::Vector3d& hand) const;
+  Inertia inertia_of(std::span<const std::uint32_t> members) const;
+  Eigen::Vector3d centroid_of(std::span<const std::uint32_t> members) const;
+
+  TrackerOptions options_;
+  Anthropometry body_{};
+  bool have_track_ = false;
+  bool ever_tracked_ = false;
+  int frames_since_init_ = 0;
+  double stature_sum_ = 0;
+  Pose prev_{};
+  Pose cur_{};
+  Face face_{};
+  Face new_face_{};
+  double stature_now_ = 0;  // this frame's L_stat (m)
+  int face_comp_ = -1;      // the face's index in comps_ while hands are found
+  std::array<double, kBones.size()> bone_ref_{};
+  OneEuroFilter filter_;
+
+  // Per-frame scratch, reused.
+  GridSpec grid_{};
+  std::vector<std::uint32_t> ids_;  // active-set source voxel ids
+  std::vector<Point3f> pts_;        // their centres
+  std::vector<std::uint8_t> active_;
+  std::vector<Point3f> skin_pts_;
+  std::vector<std::uint32_t> skin_ids_;
+  ComponentLabeler labeler_;
+  Components comps_;
+  std::vector<std::uint32_t> tmp_ids_;
+  std::vector<std::uint32_t> set_a_, set_b_, set_c_, set_d_, set_e_;
+  mutable std::vector<Point3f> tmp_pts_;
+  std::vector<std::uint8_t> used_;
+  std::vector<std::uint32_t> hand_skin_;  // skin positions of the hand candidates
+  Components hand_comps_;
+  std::array<std::vector<std::uint32_t>, 4> leg_sets_;  // thigh_l, calf_l, thigh_r, calf_r
+};
+
+}  // namespace hullcap

@@ -1,0 +1,379 @@
+#include "actors/tracking/tracker.hpp"
+#include "actors/tracking/synthetic_body.hpp"
+
+#include "runtime/core/error.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+
+namespace hullcap {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+struct Frame {
+  SyntheticSets sets;
+  TrackerInput input(const GridSpec& g, int frame) const {
+    return TrackerInput{g, &sets.hull, sets.surface, sets.skin, frame};
+  }
+};
+
+double joint_error(const PoseResult& r, const BodyPose& truth, int k) {
+  return (r.joints[static_cast<std::size_t>(k)] - truth.joints[static_cast<std::size_t>(k)]).norm();
+}
+
+double mean_error(const PoseResult& r, const BodyPose& truth) {
+  double s = 0;
+  for (int k = 0; k < kNumJoints; ++k) s += joint_error(r, truth, k);
+  return s / kNumJoints;
+}
+
+std::string describe(const PoseResult& r, const BodyPose& truth) {
+  std::string s = fmt::format("state={} reason='{}' hands={} |", to_string(r.state), r.reason,
+                              to_string(r.hands));
+  for (int k = 0; k < kNumJoints; ++k) {
+    s += fmt::format(" {}={:.0f}", kJointNames[static_cast<std::size_t>(k)],
+                     1000 * joint_error(r, truth, k));
+  }
+  if (std::getenv("HULLCAP_TRACK_DEBUG") != nullptr) {
+    for (int k = 0; k < kNumJoints; ++k) {
+      const auto& e = r.joints[static_cast<std::size_t>(k)];
+      const auto& t = truth.joints[static_cast<std::size_t>(k)];
+      s += fmt::format("\n  {:10s} est ({:+.3f} {:+.3f} {:+.3f}) truth ({:+.3f} {:+.3f} {:+.3f})",
+                       kJointNames[static_cast<std::size_t>(k)], e.x(), e.y(), e.z(), t.x(), t.y(),
+                       t.z());
+    }
+  }
+  return s;
+}
+
+// Runs the tracker over a scripted motion; returns per-frame results.
+template <typename Script>
+std::vector<PoseResult> run(Tracker& tracker, const GridSpec& g, int frames, Script script,
+                            std::vector<BodyPose>* truths = nullptr,
+                            const VoxeliseOptions& vox = {}) {
+  std::vector<PoseResult> out;
+  Frame f;
+  for (int i = 0; i < frames; ++i) {
+    const BodyPose pose = puppet_pose(script(i));
+    voxelise_body(pose, g, f.sets, vox);
+    out.push_back(tracker.update(f.input(g, i)));
+    if (truths != nullptr) truths->push_back(pose);
+  }
+  return out;
+}
+
+class TrackerGrid : public ::testing::TestWithParam<int> {};
+
+TEST_P(TrackerGrid, InitialisesAllJointsOnAStandingPose) {
+  const GridSpec g = GridSpec::default_volume(GetParam());
+  Tracker tracker;
+  Frame f;
+  const BodyPose pose = puppet_pose({});
+  voxelise_body(pose, g, f.sets);
+  const PoseResult r = tracker.update(f.input(g, 0));
+  ASSERT_EQ(r.state, TrackState::kTracking) << describe(r, pose);
+  EXPECT_TRUE(r.has_joints);
+  // Shoulders and the head top carry the paper's anthropometric ratios,
+  // which differ from the puppet's (Winter's) proportions by a few cm.
+  for (int k = 0; k < kNumJoints; ++k) {
+    const bool ratio_bound =
+        k == idx(Joint::kHeadTop) || k == idx(Joint::kShoulderL) || k == idx(Joint::kShoulderR);
+    const double tol = (GetParam() >= 128 ? 0.06 : 0.08) + (ratio_bound ? 0.03 : 0.0);
+    EXPECT_LT(joint_error(r, pose, k), tol)
+        << kJointNames[static_cast<std::size_t>(k)] << " " << describe(r, pose);
+    EXPECT_TRUE(r.tracked[static_cast<std::size_t>(k)]);
+  }
+  EXPECT_NEAR(r.body.stature, 1.75, 0.03);
+  EXPECT_EQ(r.hands, HandsCase::kTwoDistinct);
+}
+
+INSTANTIATE_TEST_SUITE_P(Resolutions, TrackerGrid, ::testing::Values(64, 128));
+
+}  // namespace
+}  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+struct Summary {
+  double mean_mm = 0;
+  double max_mm = 0;
+  int tracking = 0;
+  int frames = 0;
+};
+
+Summary summarise(const std::vector<PoseResult>& rs, const std::vector<BodyPose>& truth,
+                  int skip = 0) {
+  Summary s;
+  int n = 0;
+  for (std::size_t i = static_cast<std::size_t>(skip); i < rs.size(); ++i) {
+    ++s.frames;
+    if (rs[i].state != TrackState::kTracking) continue;
+    ++s.tracking;
+    for (int k = 0; k < kNumJoints; ++k) {
+      const double e = 1000 * joint_error(rs[i], truth[i], k);
+      s.mean_mm += e;
+      s.max_mm = std::max(s.max_mm, e);
+      ++n;
+    }
+  }
+  if (n > 0) s.mean_mm /= n;
+  return s;
+}
+
+void print_worst(const std::vector<PoseResult>& rs, const std::vector<BodyPose>& truth) {
+  if (std::getenv("HULLCAP_TRACK_DEBUG") == nullptr) return;
+  for (std::size_t i = 0; i<rs.size(); i += rs.size()> 40 ? 10 : 3) {
+    std::printf("frame %zu %s\n", i, describe(rs[i], truth[i]).c_str());
+  }
+}
+
+TEST(Tracker, StaysOnAStillPose) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 10, [](int) { return PuppetParams{}; }, &truth);
+  print_worst(rs, truth);
+  const Summary s = summarise(rs, truth);
+  EXPECT_EQ(s.tracking, 10);
+  EXPECT_LT(s.mean_mm, 45);
+}
+
+// Linear blend of a parameter from a to b over [i0, i1] frames.
+double ramp(int i, int i0, int i1, double a, double b) {
+  const double t = std::clamp(static_cast<double>(i - i0) / std::max(1, i1 - i0), 0.0, 1.0);
+  return a + (b - a) * t;
+}
+
+bool sides_kept(const PoseResult& r, const BodyPose& truth) {
+  // Each left joint is nearer its own truth than the right one's.
+  const std::array<std::array<Joint, 2>, 6> pairs = {{{Joint::kShoulderL, Joint::kShoulderR},
+                                                      {Joint::kElbowL, Joint::kElbowR},
+                                                      {Joint::kHandL, Joint::kHandR},
+                                                      {Joint::kHipL, Joint::kHipR},
+                                                      {Joint::kKneeL, Joint::kKneeR},
+                                                      {Joint::kFootL, Joint::kFootR}}};
+  for (const auto& [l, rr] : pairs) {
+    const auto& el = r.joints[static_cast<std::size_t>(idx(l))];
+    const auto& er = r.joints[static_cast<std::size_t>(idx(rr))];
+    const auto& tl = truth.joints[static_cast<std::size_t>(idx(l))];
+    const auto& tr = truth.joints[static_cast<std::size_t>(idx(rr))];
+    if ((el - tl).norm() + (er - tr).norm() > (el - tr).norm() + (er - tl).norm() + 1e-9) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void expect_tracked_well(const std::vector<PoseResult>& rs, const std::vector<BodyPose>& truth,
+                         double mean_mm, double max_mm) {
+  print_worst(rs, truth);
+  const Summary s = summarise(rs, truth);
+  EXPECT_EQ(s.tracking, s.frames);
+  EXPECT_LT(s.mean_mm, mean_mm);
+  EXPECT_LT(s.max_mm, max_mm);
+  for (std::size_t i = 0; i < rs.size(); ++i) {
+    EXPECT_TRUE(sides_kept(rs[i], truth[i])) << "frame " << i << " " << describe(rs[i], truth[i]);
+  }
+}
+
+TEST(Tracker, FollowsArmsRaisingSideways) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 40,
+      [](int i) {
+        PuppetParams p;
+        p.arm_abduction = {ramp(i, 5, 35, 0.2, 1.5), ramp(i, 5, 35, 0.2, 1.3)};
+        p.elbow_flexion = {ramp(i, 5, 35, 0.3, 0.1), 0.3};
+        return p;
+      },
+      &truth);
+  expect_tracked_well(rs, truth, 50, 130);
+}
+
+TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 40,
+      [](int i) {
+        PuppetParams p;
+        p.arm_flexion = {ramp(i, 5, 35, 0.0, 2.6), ramp(i, 5, 35, 0.0, 1.2)};
+        return p;
+      },
+      &truth);
+  expect_tracked_well(rs, truth, 55, 150);
+}
+
+TEST(Tracker, FollowsWalkingSteps) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 60,
+      [](int i) {
+        PuppetParams p;
+        const double ph = 2 * kPi * std::max(0, i - 5) / 30.0;  // one stride per second
+        p.position = {-0.4 + 0.8 * std::max(0, i - 5) / 55.0, 0.0};
+        p.hip_flexion = {0.35 * std::sin(ph), -0.35 * std::sin(ph)};
+        p.knee_flexion = {0.4 * std::max(0.0, -std::sin(ph)), 0.4 * std::max(0.0, std::sin(ph))};
+        p.arm_flexion = {-0.3 * std::sin(ph), 0.3 * std::sin(ph)};
+        return p;
+      },
+      &truth);
+  expect_tracked_well(rs, truth, 55, 150);
+}
+
+TEST(Tracker, FollowsJoinedHands) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 40,
+      [](int i) {
+        PuppetParams p;
+        p.arm_flexion = {ramp(i, 5, 25, 0.0, 1.1), ramp(i, 5, 25, 0.0, 1.1)};
+        p.arm_abduction = {ramp(i, 5, 25, 0.2, -0.35), ramp(i, 5, 25, 0.2, -0.35)};
+        p.elbow_flexion = {ramp(i, 5, 25, 0.3, 0.2), ramp(i, 5, 25, 0.3, 0.2)};
+        return p;
+      },
+      &truth);
+  bool joined = false;
+  for (const auto& r : rs) joined = joined || r.hands == HandsCase::kJoined;
+  EXPECT_TRUE(joined);
+  expect_tracked_well(rs, truth, 60, 170);
+}
+
+TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<PoseResult> rs;
+  std::vector<BodyPose> truth;
+  Frame f;
+  for (int i = 0; i < 40; ++i) {
+    PuppetParams p;
+    p.arm_abduction = {ramp(i, 5, 35, 0.2, 0.9), 0.2};
+    VoxeliseOptions vox;
+    vox.skin_hand_r = !(i >= 10 && i < 20);  // gloved for a third of a second
+    const BodyPose pose = puppet_pose(p);
+    voxelise_body(pose, g, f.sets, vox);
+    rs.push_back(tracker.update(f.input(g, i)));
+    truth.push_back(pose);
+  }
+  EXPECT_EQ(rs[15].hands, HandsCase::kOne);
+  EXPECT_TRUE(rs[15].tracked[static_cast<std::size_t>(idx(Joint::kHandR))]);
+  EXPECT_EQ(rs[30].hands, HandsCase::kTwoDistinct);
+  expect_tracked_well(rs, truth, 55, 150);
+}
+
+TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 70,
+      [](int i) {
+        PuppetParams p;
+        p.yaw = ramp(i, 5, 65, 0.0, kPi);
+        p.arm_abduction = {0.35, 0.3};
+        return p;
+      },
+      &truth);
+  expect_tracked_well(rs, truth, 50, 130);
+  // Facing -x at the end: the subject's left is now -y.
+  const PoseResult& last = rs.back();
+  EXPECT_LT(last.joints[static_cast<std::size_t>(idx(Joint::kHandL))].y(), 0);
+  EXPECT_LT(last.back_to_front.x(), -0.9);
+}
+
+TEST(Tracker, FlagsAnEmptyVolumeAndRecovers) {
+  const GridSpec g = GridSpec::default_volume(64);
+  Tracker tracker;
+  Frame f;
+  const BodyPose pose = puppet_pose({});
+  voxelise_body(pose, g, f.sets);
+  EXPECT_EQ(tracker.update(f.input(g, 0)).state, TrackState::kTracking);
+  const Occupancy empty(g);
+  const PoseResult lost = tracker.update(TrackerInput{g, &empty, {}, {}, 1});
+  EXPECT_EQ(lost.state, TrackState::kLost);
+  EXPECT_TRUE(lost.has_joints);
+  for (bool t : lost.tracked) EXPECT_FALSE(t);
+  EXPECT_NE(std::string(lost.reason), "");
+  EXPECT_EQ(tracker.update(f.input(g, 2)).state, TrackState::kTracking);
+}
+
+TEST(Tracker, StaysInInitUntilTheAssumptionsHold) {
+  const GridSpec g = GridSpec::default_volume(64);
+  Tracker tracker;
+  Frame f;
+  // Hands above the head, then feet together: no initialisation.
+  PuppetParams up;
+  up.arm_flexion = {2.9, 2.9};
+  voxelise_body(puppet_pose(up), g, f.sets);
+  PoseResult r = tracker.update(f.input(g, 0));
+  EXPECT_EQ(r.state, TrackState::kInit);
+  EXPECT_FALSE(r.has_joints);
+  PuppetParams joined_feet;
+  joined_feet.hip_abduction = {-0.12, -0.12};
+  voxelise_body(puppet_pose(joined_feet), g, f.sets);
+  r = tracker.update(f.input(g, 1));
+  EXPECT_EQ(r.state, TrackState::kInit);
+  EXPECT_NE(std::string(r.reason).find("feet"), std::string::npos) << r.reason;
+  voxelise_body(puppet_pose({}), g, f.sets);
+  EXPECT_EQ(tracker.update(f.input(g, 2)).state, TrackState::kTracking);
+}
+
+TEST(Tracker, FlagsAPersonLeavingTheVolumeAndResumes) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  // Walk out through +x (beyond 1 m) and come back.
+  const auto rs = run(
+      tracker, g, 60,
+      [](int i) {
+        PuppetParams p;
+        const double x = i < 30 ? ramp(i, 0, 30, 0.0, 1.3) : ramp(i, 30, 60, 1.3, 0.0);
+        p.position = {x, 0.0};
+        return p;
+      },
+      &truth);
+  int lost = 0;
+  for (int i = 20; i < 40; ++i) lost += rs[static_cast<std::size_t>(i)].state == TrackState::kLost;
+  EXPECT_GT(lost, 5);
+  EXPECT_EQ(rs[5].state, TrackState::kTracking);
+  EXPECT_EQ(rs.back().state, TrackState::kTracking);
+  EXPECT_LT(mean_error(rs.back(), truth.back()), 0.06);
+}
+
+TEST(Tracker, RejectsABadInputGrid) {
+  Tracker tracker;
+  const Occupancy hull(GridSpec::default_volume(32));
+  EXPECT_THROW(tracker.update(TrackerInput{GridSpec::default_volume(64), &hull, {}, {}, 0}),
+               ContractError);
+}
+
+TEST(TrackerOptions, CheckNamesTheBadField) {
+  TrackerOptions o;
+  o.epsilon_head = 0;
+  try {
+    o.check();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("epsilon_head"), std::string::npos) << e.what();
+  }
+  o = {};
+  o.torso_radius_ratio = -1;
+  EXPECT_THROW(Tracker{o}, Error);
+}
+
+}  // namespace
+}  // namespace hullcap
