@@ -29,6 +29,8 @@ constexpr double kMinPlausibleHeightM = 1.3;
 constexpr double kMaxPlausibleHeightM = 2.2;
 // Warm-up: the first part holds the standing pose, the rest blends into the clip.
 constexpr double kWarmupHoldFraction = 0.4;
+// Frames of one result at most (about 600 MB of poses): 9 hours at 30 fps.
+constexpr int kMaxFrames = 1000000;
 
 struct Unit {
   double metres;
@@ -192,6 +194,20 @@ bool inside(const BodyPose& b, const Eigen::Vector3d& lo, const Eigen::Vector3d&
 
 nlohmann::json to_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
+// A body pose in the file frame -> world: p -> scale * axes * p + translation.
+BodyPose to_world(const BodyPose& raw, double scale, const Eigen::Matrix3d& axes,
+                  const Eigen::Vector3d& translation) {
+  const Eigen::Matrix3d m = scale * axes;
+  auto w = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return m * p + translation; };
+  BodyPose b = raw;
+  for (Eigen::Vector3d& p : b.joints) p = w(p);
+  for (Eigen::Vector3d* p :
+       {&b.toe_l, &b.toe_r, &b.wrist_l, &b.wrist_r, &b.finger_l, &b.finger_r, &b.chest})
+    *p = w(*p);
+  b.head_forward = (axes * raw.head_forward).normalized();
+  return b;
+}
+
 }  // namespace
 
 void MotionOptions::check() const {
@@ -230,7 +246,7 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
   BvhGlobalPose rest;
   bvh_forward_kinematics(clip, rest_local, rest);
   const double rest_height = point(map, rest, BodyPointId::kHeadTop).y() - lowest_foot(map, rest);
-  if (!(rest_height > 0))
+  if (!(rest_height > 0) || !std::isfinite(rest_height))
     throw Error(
         fmt::format("{}: the rest pose's head top is not above its feet (height {} "
                     "units): cannot scale it",
@@ -273,6 +289,11 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
   // Time range. Files print the frame time rounded (CMU: .0083333 for
   // 120 Hz): a rate that close to a whole number of frames per second is
   // taken as exact, so that 120 -> 30 fps takes every fourth row.
+  if (!(clip.frame_time >= 1e-6 && clip.frame_time <= 1e4))
+    throw Error(
+        fmt::format("{}: Frame Time {} s is not a usable frame interval (expected 1e-6 "
+                    "to 1e4 s)",
+                    clip.file, clip.frame_time));
   double source_fps = 1.0 / clip.frame_time;
   if (std::abs(source_fps - std::round(source_fps)) < 1e-4 * source_fps && source_fps >= 0.5)
     source_fps = std::round(source_fps);
@@ -285,8 +306,16 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
     throw Error(fmt::format("{}: start_s = {} s is past the end of the clip ({:.3f} s long)",
                             clip.file, opts.start_s, clip_len_s));
   const double step = source_fps / opts.fps;  // motion rows per output frame
-  const int available = static_cast<int>(std::floor((last_row - first_u) / step + 1e-9)) + 1;
-  const int n_warm = static_cast<int>(std::lround(opts.warmup_s * opts.fps));
+  const double available_d = std::floor((last_row - first_u) / step + 1e-9) + 1;
+  const double warm_d = std::round(opts.warmup_s * opts.fps);
+  const double total_d = opts.frames >= 0 ? opts.frames : warm_d + available_d;
+  if (total_d > kMaxFrames)
+    throw Error(
+        fmt::format("{}: the result would have {:.0f} frames, more than {}: choose fewer "
+                    "frames or a lower fps",
+                    clip.file, total_d, kMaxFrames));
+  const int available = static_cast<int>(available_d);
+  const int n_warm = static_cast<int>(warm_d);
   int n_clip = available;
   int n_total = n_warm + available;
   if (opts.frames >= 0) {
@@ -299,26 +328,31 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
                       clip.file, opts.frames, n_warm, n_clip, available, opts.fps, opts.start_s));
   }
 
-  // Sample the clip (at least its first frame: the warm-up blends into it).
+  // Sample the clip (at least its first frame: the warm-up blends into it),
+  // keeping the body points in the file frame until the transform is known.
   const int n_sampled = std::max(n_clip, 1);
-  std::vector<BvhGlobalPose> globals(static_cast<std::size_t>(n_sampled));
+  std::vector<BodyPose> raw;
+  raw.reserve(static_cast<std::size_t>(n_sampled));
+  const Eigen::Matrix3d identity = Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
   BvhLocalPose a, b, local, first_local;
-  for (int k = 0; k < n_sampled; ++k) {
-    sample(clip, first_u + k * step, a, b, local);
-    if (k == 0) first_local = local;
-    bvh_forward_kinematics(clip, local, globals[static_cast<std::size_t>(k)]);
-  }
-
+  BvhGlobalPose g;
   // Centre: mean horizontal pelvis over the frames used; floor: lowest foot point.
   Eigen::Vector3d centre(0, 0, 0);
   double floor_y = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < n_clip || k == 0; ++k) {
-    const BvhGlobalPose& g = globals[static_cast<std::size_t>(k)];
+  for (int k = 0; k < n_sampled; ++k) {
+    sample(clip, first_u + k * step, a, b, local);
+    if (k == 0) first_local = local;
+    bvh_forward_kinematics(clip, local, g);
+    raw.push_back(body_from_pose(map, g, 1.0, identity, zero));
     centre += point(map, g, BodyPointId::kPelvis);
     floor_y = std::min(floor_y, lowest_foot(map, g));
   }
-  centre /= std::max(n_clip, 1);
+  centre /= n_sampled;
   centre.y() = floor_y;
+  if (!centre.allFinite())
+    throw Error(
+        fmt::format("{}: the motion goes to non-finite positions (values too large?)", clip.file));
   const Eigen::Vector3d translation = -scale * (axes * centre);
 
   MotionClip out;
@@ -333,7 +367,6 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
   if (n_warm > 0) {
     const BvhLocalPose stand = warmup_pose(clip, map, first_local, floor_y);
     const int hold = static_cast<int>(std::floor(kWarmupHoldFraction * n_warm));
-    BvhGlobalPose g;
     for (int k = 0; k < std::min(n_warm, n_total); ++k) {
       const double w =
           k < hold ? 0.0 : smoothstep(static_cast<double>(k - hold + 1) / (n_warm - hold + 1));
@@ -344,8 +377,7 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
     }
   }
   for (int k = 0; k < n_clip; ++k) {
-    out.frames.push_back(
-        body_from_pose(map, globals[static_cast<std::size_t>(k)], scale, axes, translation));
+    out.frames.push_back(to_world(raw[static_cast<std::size_t>(k)], scale, axes, translation));
     out.source_frame.push_back(std::min(first_u + k * step, static_cast<double>(last_row)));
   }
   for (BodyPose& p : out.frames) p.in_volume = inside(p, opts.volume_min, opts.volume_max);
