@@ -1,0 +1,155 @@
+// Carving pieces other than the shared backend body: options and factory,
+// the mask tile summary, edge distances, the coarse-to-fine cost.
+#include "actors/carving/carver.hpp"
+#include "actors/carving/cpu_carver.hpp"
+#include "actors/carving/edge_distance.hpp"
+#include "actors/carving/mask_tiles.hpp"
+#include "actors/carving/synthetic.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace hullcap {
+namespace {
+
+TEST(CarveOptions, GridTooBigForMemoryIsAClearError) {
+  CarveOptions o;
+  o.grid = GridSpec::default_volume(4096);
+  try {
+    auto c = Carver::create(o);
+    ADD_FAILURE() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("exceeds"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CarveOptions, BadFieldsAreNamed) {
+  CarveOptions o;
+  o.threads = -1;
+  EXPECT_THROW(o.check(), Error);
+  o.threads = 0;
+  o.grid.nx = 0;
+  EXPECT_THROW(o.check(), Error);
+  o.grid = GridSpec::box({0, 0, 0}, {0, 1, 1}, 4, 4, 4);
+  EXPECT_THROW(o.check(), Error);
+}
+
+TEST(CarveBackend, ParsesAndPrintsNames) {
+  for (auto b : {CarveBackend::kGold, CarveBackend::kCpu, CarveBackend::kEgl}) {
+    EXPECT_EQ(parse_carve_backend(to_string(b)), b);
+  }
+  EXPECT_THROW(parse_carve_backend("gpu"), Error);
+}
+
+TEST(CarveBackend, EglUnavailableIsAnErrorValueNotACrash) {
+  CarveOptions o;
+  o.grid = GridSpec::default_volume(8);
+  o.backend = CarveBackend::kEgl;
+  auto c = Carver::create(o);
+#if defined(HULLCAP_HAVE_EGL)
+  if (c.ok()) {
+    EXPECT_EQ(c.value()->name().substr(0, 3), "egl");
+  } else {
+    EXPECT_FALSE(c.error().empty());
+  }
+#else
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.error().find("EGL"), std::string::npos) << c.error();
+#endif
+}
+
+TEST(MaskTiles, ConservativeAgainstBruteForce) {
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    const int w = 1 + static_cast<int>(rng() % 90), h = 1 + static_cast<int>(rng() % 70);
+    cv::Mat m(h, w, CV_8UC1, cv::Scalar(0));
+    // Blocks of random state, so "all" and "none" rectangles exist.
+    const int bs = 1 + static_cast<int>(rng() % 20);
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const unsigned cell = static_cast<unsigned>((u / bs) * 31 + (v / bs) * 17 + trial);
+        m.at<std::uint8_t>(v, u) = (cell % 3 == 0) ? 0 : static_cast<std::uint8_t>(1 + cell % 200);
+      }
+    }
+    MaskTiles t;
+    t.build(m);
+    for (int q = 0; q < 300; ++q) {
+      int x0 = static_cast<int>(rng() % static_cast<unsigned>(w)),
+          x1 = static_cast<int>(rng() % static_cast<unsigned>(w));
+      int y0 = static_cast<int>(rng() % static_cast<unsigned>(h)),
+          y1 = static_cast<int>(rng() % static_cast<unsigned>(h));
+      if (x0 > x1) std::swap(x0, x1);
+      if (y0 > y1) std::swap(y0, y1);
+      const cv::Mat roi = m(cv::Range(y0, y1 + 1), cv::Range(x0, x1 + 1));
+      const int nz = cv::countNonZero(roi);
+      if (t.none(x0, y0, x1, y1)) {
+        EXPECT_EQ(nz, 0);
+      }
+      if (t.all(x0, y0, x1, y1)) {
+        EXPECT_EQ(nz, static_cast<int>(roi.total()));
+      }
+      // Tile-aligned rectangles are decided exactly.
+      if (x0 % 8 == 0 && y0 % 8 == 0 && ((x1 + 1) % 8 == 0 || x1 == w - 1) &&
+          ((y1 + 1) % 8 == 0 || y1 == h - 1)) {
+        EXPECT_EQ(t.none(x0, y0, x1, y1), nz == 0);
+        EXPECT_EQ(t.all(x0, y0, x1, y1), nz == static_cast<int>(roi.total()));
+      }
+    }
+  }
+}
+
+TEST(EdgeDistance, MeasuresToTheNearestMaskChange) {
+  cv::Mat m(20, 30, CV_8UC1, cv::Scalar(0));
+  m(cv::Range::all(), cv::Range(10, 30)).setTo(255);  // columns >= 10 are inside
+  // The change lies at u = 9.5.
+  EXPECT_NEAR(distance_to_mask_edge(m, {9.7, 10.0}, 3.0), 0.2, 1e-12);
+  EXPECT_NEAR(distance_to_mask_edge(m, {8.0, 10.0}, 3.0), 1.5, 1e-12);
+  EXPECT_NEAR(distance_to_mask_edge(m, {20.0, 10.0}, 3.0), 3.0, 1e-12);  // capped
+  // The image border is a change for inside pixels: u = 29.5 is the edge.
+  EXPECT_NEAR(distance_to_mask_edge(m, {29.1, 10.0}, 3.0), 0.4, 1e-12);
+  // Far outside the image nothing can change.
+  EXPECT_NEAR(distance_to_mask_edge(m, {-50.0, 10.0}, 3.0), 3.0, 1e-12);
+}
+
+TEST(EdgeDistance, NearEdgeMarksOnlyVoxelsNearSilhouetteBoundaries) {
+  RingRigOptions ro;
+  ro.width = 160;
+  ro.height = 120;
+  ro.cameras = 3;
+  const Rig rig = ring_rig(ro);
+  const auto masks = render_capsule_masks(rig, standing_person());
+  const GridSpec g = GridSpec::default_volume(32);
+  const Occupancy near = near_mask_edge(rig, masks, g, 0.25);
+  EXPECT_GT(near.count(), 0);
+  EXPECT_LT(near.count(), g.count() / 4);
+  Occupancy a(g), b(g);
+  b.set(near.indices().front());
+  EXPECT_EQ(count_differences_outside(a, b, near), 0);
+  Occupancy c(g);
+  for (std::uint32_t i = 0; i < g.count(); ++i) {
+    if (!near.get(i)) {
+      c.set(i);
+      break;
+    }
+  }
+  EXPECT_EQ(count_differences_outside(a, c, near), 1);
+}
+
+TEST(CpuCarver, CostFollowsTheSurfaceNotTheVolume) {
+  const Rig rig = ring_rig({});
+  const auto masks = render_capsule_masks(rig, standing_person());
+  CarveOptions o;
+  o.grid = GridSpec::default_volume(128);
+  CpuCarver carver(o);
+  Occupancy out;
+  carver.carve(rig, masks, out);
+  const auto s = carver.last_stats();
+  EXPECT_GT(out.count(), 0);
+  // Voxel-camera tests at the leaves are a small fraction of voxels x cameras.
+  EXPECT_LT(s.leaf_tests, o.grid.count() / 10) << "leaf tests " << s.leaf_tests;
+  EXPECT_LT(s.exact_tests, s.leaf_tests / 100 + 10);
+}
+
+}  // namespace
+}  // namespace hullcap

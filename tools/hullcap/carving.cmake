@@ -1,0 +1,2 @@
+# Libraries of the carving and visibility sub-commands (bench carve).
+target_link_libraries(hullcap PRIVATE hullcap_carving hullcap_visibility)
