@@ -1,6 +1,7 @@
 # Segmentation actor: background model, silhouette clean-up, skin LUT, per-camera segmenter.
 add_library(hullcap_segmentation
   background_model.cpp
+  baseline.cpp
   cleanup.cpp
   skin_lut.cpp
   skin_training.cpp
