@@ -51,6 +51,7 @@ namespace hullcap::gl {
   X(PFNGLUNIFORM4IPROC, Uniform4i)                             \
   X(PFNGLUNIFORM1UIPROC, Uniform1ui)                           \
   X(PFNGLUNIFORM1FPROC, Uniform1f)                             \
+  X(PFNGLUNIFORM3FPROC, Uniform3f)                             \
   X(PFNGLUNIFORM4FPROC, Uniform4f)                             \
   X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)               \
   X(PFNGLGENTEXTURESPROC, GenTextures)                         \
@@ -86,6 +87,7 @@ namespace hullcap::gl {
   X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                 \
   X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray) \
   X(PFNGLVERTEXATTRIBIPOINTERPROC, VertexAttribIPointer)       \
+  X(PFNGLVERTEXATTRIBDIVISORPROC, VertexAttribDivisor)         \
   X(PFNGLDRAWARRAYSPROC, DrawArrays)                           \
   X(PFNGLDRAWARRAYSINSTANCEDPROC, DrawArraysInstanced)         \
   X(PFNGLDISPATCHCOMPUTEPROC, DispatchCompute)                 \

@@ -230,7 +230,7 @@ class EglCarver final : public Carver {
     gl.BindBufferBase(GL_UNIFORM_BUFFER, 0, camera_buffer_.get());
     vertex_array_ = gl::make_vertex_array(*context_);
     gl::check_gl(gl, "EGL carver setup");
-    spdlog::info("EGL carver: {} on {} ({}, {})", to_string(method_), info.gl_renderer,
+    spdlog::debug("EGL carver: {} on {} ({}, {})", to_string(method_), info.gl_renderer,
                  info.gl_version, info.platform);
   }
 
