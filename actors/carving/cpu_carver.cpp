@@ -5,6 +5,10 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -153,6 +157,174 @@ void or_bits(std::uint64_t* words, std::uint32_t first, std::uint64_t bits, int 
   }
 }
 
+// Camera-space centre of a row's first voxel and the step to the next one.
+struct RowInput {
+  double bx, by, bz;  // metres
+  double dx, dy, dz;  // metres per voxel along x
+};
+
+// Fast-path verdicts for the kLeaf voxels of a row in one camera: bit i of
+// keep = centre i lands on a non-zero mask pixel; bit i of doubt = the fast
+// arithmetic cannot be trusted for it (see kRoundingEps) and gold decides.
+struct RowVerdict {
+  std::uint32_t keep;
+  std::uint32_t doubt;
+};
+
+using RowFn = RowVerdict (*)(const CamParams&, const std::uint8_t*, std::size_t, const RowInput&);
+
+// The projection is written as straight-line loops over the row so the
+// compiler vectorises it; the mask look-ups are branch-free.
+template <bool kDistorted>
+[[gnu::always_inline]] inline RowVerdict row_kernel(const CamParams& p, const std::uint8_t* mask,
+                                                    std::size_t step, const RowInput& in) {
+  double fu[kLeaf], fv[kLeaf];
+  bool bad[kLeaf];
+  for (int i = 0; i < kLeaf; ++i) {
+    const double cx = in.bx + i * in.dx, cy = in.by + i * in.dy, cz = in.bz + i * in.dz;
+    const bool front = cz > kMinDepth;
+    const double inv = 1.0 / (front ? cz : 1.0);
+    double xn = cx * inv, yn = cy * inv;
+    bool far_off_axis = false;
+    if constexpr (kDistorted) {
+      const double r2 = xn * xn + yn * yn;
+      far_off_axis = r2 > kMaxFastR2;
+      const double radial = 1.0 + r2 * (p.k1 + r2 * (p.k2 + r2 * p.k3));
+      const double xd = xn * radial + 2.0 * p.p1 * xn * yn + p.p2 * (r2 + 2.0 * xn * xn);
+      const double yd = yn * radial + p.p1 * (r2 + 2.0 * yn * yn) + 2.0 * p.p2 * xn * yn;
+      xn = xd;
+      yn = yd;
+    }
+    fu[i] = p.fx * xn + p.skew * yn + p.cx + 0.5;
+    fv[i] = p.fy * yn + p.cy + 0.5;
+    bad[i] = !front || far_off_axis;
+  }
+  const double w = p.width, h = p.height;
+  std::uint32_t keep = 0, doubt = 0;
+  for (int i = 0; i < kLeaf; ++i) {
+    const double u = fu[i], v = fv[i];
+    // Far outside the image (or NaN): carved, no rounding doubt.
+    const bool near_image = u >= -1.0 && v >= -1.0 && u <= w + 1.0 && v <= h + 1.0;
+    // floor(x) + 1 by truncation of a non-negative number.
+    const double us = near_image ? u + 1.0 : 0.5, vs = near_image ? v + 1.0 : 0.5;
+    const int iu1 = static_cast<int>(us), iv1 = static_cast<int>(vs);
+    const double ru = us - iu1, rv = vs - iv1;
+    const bool rounding = ru < kRoundingEps || ru > 1.0 - kRoundingEps || rv < kRoundingEps ||
+                          rv > 1.0 - kRoundingEps;
+    const int iu = iu1 - 1, iv = iv1 - 1;
+    const bool inside = near_image && iu >= 0 && iv >= 0 && iu < p.width && iv < p.height;
+    const std::size_t at =
+        inside ? static_cast<std::size_t>(iv) * step + static_cast<std::size_t>(iu) : 0;
+    const bool on = inside && mask[at] != 0;
+    keep |= static_cast<std::uint32_t>(on && !bad[i]) << i;
+    doubt |= static_cast<std::uint32_t>(bad[i] || (near_image && rounding)) << i;
+  }
+  return {keep, doubt};
+}
+
+RowVerdict row_portable(const CamParams& p, const std::uint8_t* mask, std::size_t step,
+                        const RowInput& in) {
+  return p.distorted ? row_kernel<true>(p, mask, step, in) : row_kernel<false>(p, mask, step, in);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// The same computation, four voxels per AVX2 register (kLeaf == 4).
+template <bool kDistorted>
+[[gnu::target("avx2"), gnu::always_inline]] inline RowVerdict row_avx2_impl(
+    const CamParams& p, const std::uint8_t* mask, std::size_t step, const RowInput& in) {
+  static_assert(kLeaf == 4, "one AVX2 register of doubles per row");
+  const __m256d lane = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+  const __m256d cx =
+      _mm256_add_pd(_mm256_set1_pd(in.bx), _mm256_mul_pd(lane, _mm256_set1_pd(in.dx)));
+  const __m256d cy =
+      _mm256_add_pd(_mm256_set1_pd(in.by), _mm256_mul_pd(lane, _mm256_set1_pd(in.dy)));
+  const __m256d cz =
+      _mm256_add_pd(_mm256_set1_pd(in.bz), _mm256_mul_pd(lane, _mm256_set1_pd(in.dz)));
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d front = _mm256_cmp_pd(cz, _mm256_set1_pd(kMinDepth), _CMP_GT_OQ);
+  const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, cz, front));
+  __m256d xn = _mm256_mul_pd(cx, inv), yn = _mm256_mul_pd(cy, inv);
+  __m256d bad = _mm256_xor_pd(front, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)));
+  if constexpr (kDistorted) {
+    const __m256d x2 = _mm256_mul_pd(xn, xn), y2 = _mm256_mul_pd(yn, yn),
+                  xy = _mm256_mul_pd(xn, yn);
+    const __m256d r2 = _mm256_add_pd(x2, y2);
+    bad = _mm256_or_pd(bad, _mm256_cmp_pd(r2, _mm256_set1_pd(kMaxFastR2), _CMP_GT_OQ));
+    __m256d radial = _mm256_add_pd(_mm256_set1_pd(p.k2), _mm256_mul_pd(r2, _mm256_set1_pd(p.k3)));
+    radial = _mm256_add_pd(_mm256_set1_pd(p.k1), _mm256_mul_pd(r2, radial));
+    radial = _mm256_add_pd(one, _mm256_mul_pd(r2, radial));
+    const __m256d two = _mm256_set1_pd(2.0);
+    const __m256d xd = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(xn, radial), _mm256_mul_pd(_mm256_set1_pd(2.0 * p.p1), xy)),
+        _mm256_mul_pd(_mm256_set1_pd(p.p2), _mm256_add_pd(r2, _mm256_mul_pd(two, x2))));
+    const __m256d yd = _mm256_add_pd(
+        _mm256_add_pd(
+            _mm256_mul_pd(yn, radial),
+            _mm256_mul_pd(_mm256_set1_pd(p.p1), _mm256_add_pd(r2, _mm256_mul_pd(two, y2)))),
+        _mm256_mul_pd(_mm256_set1_pd(2.0 * p.p2), xy));
+    xn = xd;
+    yn = yd;
+  }
+  const __m256d fu = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(p.fx), xn),
+                                                 _mm256_mul_pd(_mm256_set1_pd(p.skew), yn)),
+                                   _mm256_set1_pd(p.cx + 0.5));
+  const __m256d fv =
+      _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(p.fy), yn), _mm256_set1_pd(p.cy + 0.5));
+  const __m256d m1 = _mm256_set1_pd(-1.0);
+  const __m256d near_image = _mm256_and_pd(
+      _mm256_and_pd(_mm256_cmp_pd(fu, m1, _CMP_GE_OQ), _mm256_cmp_pd(fv, m1, _CMP_GE_OQ)),
+      _mm256_and_pd(_mm256_cmp_pd(fu, _mm256_set1_pd(p.width + 1.0), _CMP_LE_OQ),
+                    _mm256_cmp_pd(fv, _mm256_set1_pd(p.height + 1.0), _CMP_LE_OQ)));
+  const __m256d half = _mm256_set1_pd(0.5);
+  const __m256d us = _mm256_blendv_pd(half, _mm256_add_pd(fu, one), near_image);
+  const __m256d vs = _mm256_blendv_pd(half, _mm256_add_pd(fv, one), near_image);
+  const __m128i iu1 = _mm256_cvttpd_epi32(us), iv1 = _mm256_cvttpd_epi32(vs);
+  const __m256d ru = _mm256_sub_pd(us, _mm256_cvtepi32_pd(iu1));
+  const __m256d rv = _mm256_sub_pd(vs, _mm256_cvtepi32_pd(iv1));
+  const __m256d eps = _mm256_set1_pd(kRoundingEps), eps1 = _mm256_set1_pd(1.0 - kRoundingEps);
+  const __m256d rounding = _mm256_or_pd(
+      _mm256_or_pd(_mm256_cmp_pd(ru, eps, _CMP_LT_OQ), _mm256_cmp_pd(ru, eps1, _CMP_GT_OQ)),
+      _mm256_or_pd(_mm256_cmp_pd(rv, eps, _CMP_LT_OQ), _mm256_cmp_pd(rv, eps1, _CMP_GT_OQ)));
+  const auto doubt = static_cast<std::uint32_t>(
+      _mm256_movemask_pd(_mm256_or_pd(bad, _mm256_and_pd(near_image, rounding))));
+  const auto good = static_cast<std::uint32_t>(_mm256_movemask_pd(near_image)) & ~doubt;
+  // Pixel (iu, iv) = (iu1 - 1, iv1 - 1); inside iff 1 <= iu1 <= width, 1 <= iv1 <= height.
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i in_u =
+      _mm_and_si128(_mm_cmpgt_epi32(iu1, zero), _mm_cmplt_epi32(iu1, _mm_set1_epi32(p.width + 1)));
+  const __m128i in_v =
+      _mm_and_si128(_mm_cmpgt_epi32(iv1, zero), _mm_cmplt_epi32(iv1, _mm_set1_epi32(p.height + 1)));
+  const auto inside =
+      static_cast<std::uint32_t>(_mm_movemask_ps(_mm_castsi128_ps(_mm_and_si128(in_u, in_v)))) &
+      good;
+  alignas(16) std::int32_t u[4], v[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(u), iu1);
+  _mm_store_si128(reinterpret_cast<__m128i*>(v), iv1);
+  std::uint32_t keep = 0;
+  for (std::uint32_t b = inside; b != 0; b &= b - 1) {
+    const int i = std::countr_zero(b);
+    const std::size_t at =
+        static_cast<std::size_t>(v[i] - 1) * step + static_cast<std::size_t>(u[i] - 1);
+    keep |= static_cast<std::uint32_t>(mask[at] != 0) << i;
+  }
+  return {keep, doubt};
+}
+
+[[gnu::target("avx2")]] RowVerdict row_avx2(const CamParams& p, const std::uint8_t* mask,
+                                            std::size_t step, const RowInput& in) {
+  return p.distorted ? row_avx2_impl<true>(p, mask, step, in)
+                     : row_avx2_impl<false>(p, mask, step, in);
+}
+#endif
+
+// AVX2 where the CPU has it (chosen once, at run time), else portable code.
+RowFn select_row_fn() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (__builtin_cpu_supports("avx2")) return &row_avx2;
+#endif
+  return &row_portable;
+}
+
 }  // namespace
 
 struct CpuCarver::Impl {
@@ -245,74 +417,44 @@ class BlockCarver {
 
   void leaf(int x0, int y0, int z0, int x1, int y1, int z1, std::uint32_t active) {
     const int n = x1 - x0;
-    const std::uint64_t all = (std::uint64_t{1} << n) - 1;
+    const std::uint32_t all = (std::uint32_t{1} << n) - 1;
     for (int z = z0; z < z1; ++z) {
       for (int y = y0; y < y1; ++y) {
-        std::uint64_t alive = all;
+        std::uint32_t alive = all;
         for (std::uint32_t a = active; a != 0 && alive != 0; a &= a - 1) {
-          const int c = std::countr_zero(a);
-          alive = test_row(c, x0, y, z, n, alive);
+          alive = test_row(std::countr_zero(a), x0, y, z, alive);
         }
         or_bits(words_, g_.index(x0, y, z), alive, n);
       }
     }
   }
 
-  // Tests voxels x0 .. x0+n-1 of row (y, z) still in `alive` against camera c.
-  std::uint64_t test_row(int c, int x0, int y, int z, int n, std::uint64_t alive) {
+  // Tests the voxels of row (y, z) from x0 that are still in `alive` against
+  // camera c; returns those kept.
+  std::uint32_t test_row(int c, int x0, int y, int z, std::uint32_t alive) {
     const CamParams& p = params_[static_cast<std::size_t>(c)];
     const cv::Mat& mask = masks_[static_cast<std::size_t>(c)];
     const Eigen::Vector3d b = g_.centre(x0, y, z);
-    const double bx = p.r[0] * b.x() + p.r[1] * b.y() + p.r[2] * b.z() + p.t[0];
-    const double by = p.r[3] * b.x() + p.r[4] * b.y() + p.r[5] * b.z() + p.t[1];
-    const double bz = p.r[6] * b.x() + p.r[7] * b.y() + p.r[8] * b.z() + p.t[2];
-    const double dx = p.r[0] * vs_.x(), dy = p.r[3] * vs_.x(), dz = p.r[6] * vs_.x();
-    for (int i = 0; i < n; ++i) {
-      if (((alive >> i) & 1U) == 0) continue;
-      ++counters.leaf_tests;
-      const double cx = bx + i * dx, cy = by + i * dy, cz = bz + i * dz;
-      bool keep = false;
-      bool exact = cz <= kMinDepth;
-      if (!exact) {
-        const double inv = 1.0 / cz;
-        double xn = cx * inv, yn = cy * inv;
-        if (p.distorted) {
-          const double r2 = xn * xn + yn * yn;
-          if (r2 > kMaxFastR2) {
-            exact = true;
-          } else {
-            const double radial = 1.0 + r2 * (p.k1 + r2 * (p.k2 + r2 * p.k3));
-            const double xd = xn * radial + 2.0 * p.p1 * xn * yn + p.p2 * (r2 + 2.0 * xn * xn);
-            const double yd = yn * radial + p.p1 * (r2 + 2.0 * yn * yn) + 2.0 * p.p2 * xn * yn;
-            xn = xd;
-            yn = yd;
-          }
-        }
-        if (!exact) {
-          const double fu = p.fx * xn + p.skew * yn + p.cx + 0.5;
-          const double fv = p.fy * yn + p.cy + 0.5;
-          if (fu < -1.0 || fv < -1.0 || fu > p.width + 1.0 || fv > p.height + 1.0) {
-            keep = false;  // far outside the image: no rounding doubt
-          } else {
-            const double iu = std::floor(fu), iv = std::floor(fv);
-            const double ru = fu - iu, rv = fv - iv;
-            if (ru < kRoundingEps || ru > 1.0 - kRoundingEps || rv < kRoundingEps ||
-                rv > 1.0 - kRoundingEps) {
-              exact = true;
-            } else if (iu >= 0.0 && iv >= 0.0 && iu < p.width && iv < p.height) {
-              keep = mask.at<std::uint8_t>(static_cast<int>(iv), static_cast<int>(iu)) != 0;
-            }
-          }
-        }
-      }
-      if (exact) {
-        ++counters.exact_tests;
-        keep = centre_in_mask(rig_.cameras[static_cast<std::size_t>(c)], mask,
-                              g_.centre(x0 + i, y, z));
-      }
-      if (!keep) alive &= ~(std::uint64_t{1} << i);
+    RowInput in;
+    in.bx = p.r[0] * b.x() + p.r[1] * b.y() + p.r[2] * b.z() + p.t[0];
+    in.by = p.r[3] * b.x() + p.r[4] * b.y() + p.r[5] * b.z() + p.t[1];
+    in.bz = p.r[6] * b.x() + p.r[7] * b.y() + p.r[8] * b.z() + p.t[2];
+    in.dx = p.r[0] * vs_.x();
+    in.dy = p.r[3] * vs_.x();
+    in.dz = p.r[6] * vs_.x();
+    const RowVerdict v = row_fn_(p, mask.data, mask.step[0], in);
+    counters.leaf_tests += kLeaf;  // a row is computed whole
+    std::uint32_t keep = v.keep & alive;
+    // Gold's arithmetic for the doubtful ones (near a rounding boundary or
+    // the camera plane): bit-identity with GoldCarver rests on this.
+    for (std::uint32_t d = v.doubt & alive; d != 0; d &= d - 1) {
+      const int i = std::countr_zero(d);
+      ++counters.exact_tests;
+      const bool k =
+          centre_in_mask(rig_.cameras[static_cast<std::size_t>(c)], mask, g_.centre(x0 + i, y, z));
+      keep = k ? keep | (1U << i) : keep & ~(1U << i);
     }
-    return alive;
+    return keep;
   }
 
   const GridSpec& g_;
@@ -322,6 +464,7 @@ class BlockCarver {
   const std::vector<CamParams>& params_;
   const std::vector<MaskTiles>& tiles_;
   std::uint64_t* words_;
+  RowFn row_fn_ = select_row_fn();
 };
 
 }  // namespace

@@ -1,6 +1,6 @@
 // The fast CPU carver: coarse-to-fine over an octree of voxel blocks. A block's
 // voxel centres are bounded in each image (interval arithmetic through the
-// lens distortion), tested against 8x8-tile summaries of the mask: wholly
+// lens distortion), tested against 4x4-tile summaries of the mask: wholly
 // outside -> carved; wholly inside -> that camera is dropped for the subtree;
 // otherwise recurse. Leaves test each voxel centre; a projection that lands
 // within 1e-7 px of a pixel-rounding boundary is recomputed with exactly

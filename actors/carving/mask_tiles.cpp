@@ -2,23 +2,25 @@
 
 #include <algorithm>
 #include <cstring>
+#include <type_traits>
 
 namespace hullcap {
 
 namespace {
 
+// A tile row's pixels as one word: 4 or 8 bytes.
+using TileWord = MaskTiles::Word;
+static_assert(MaskTiles::kTileShift == 2 || MaskTiles::kTileShift == 3);
+constexpr TileWord kLow7 = static_cast<TileWord>(0x7f7f7f7f7f7f7f7fULL);
+constexpr TileWord kHigh = static_cast<TileWord>(0x8080808080808080ULL);
+
 // High bit of each byte set iff that byte is non-zero (no carries across bytes).
-inline std::uint64_t nonzero_bytes(std::uint64_t w) {
-  constexpr std::uint64_t kLow7 = 0x7f7f7f7f7f7f7f7fULL;
-  constexpr std::uint64_t kHigh = 0x8080808080808080ULL;
-  return (((w & kLow7) + kLow7) | w) & kHigh;
-}
+inline TileWord nonzero_bytes(TileWord w) { return (((w & kLow7) + kLow7) | w) & kHigh; }
 
 }  // namespace
 
 void MaskTiles::build(const cv::Mat& mask) {
   constexpr int kTile = 1 << kTileShift;
-  constexpr std::uint64_t kHigh = 0x8080808080808080ULL;
   width_ = mask.cols;
   height_ = mask.rows;
   tiles_x_ = (width_ + kTile - 1) / kTile;
@@ -37,7 +39,7 @@ void MaskTiles::build(const cv::Mat& mask) {
     for (int y = ty * kTile; y < y_end; ++y) {
       const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
       for (int tx = 0; tx < whole; ++tx) {
-        std::uint64_t w;
+        TileWord w;
         std::memcpy(&w, row + tx * kTile, sizeof(w));
         const std::uint64_t nz = nonzero_bytes(w);
         row_any_[static_cast<std::size_t>(tx)] |= nz;
@@ -45,8 +47,8 @@ void MaskTiles::build(const cv::Mat& mask) {
       }
       if (whole < tiles_x_) {
         // Partial last tile: missing columns are zero for "any", non-zero for "all".
-        std::uint64_t w_any = 0;
-        std::uint64_t w_all = ~std::uint64_t{0};
+        TileWord w_any = 0;
+        TileWord w_all = static_cast<TileWord>(~TileWord{0});
         std::memcpy(&w_any, row + whole * kTile, static_cast<std::size_t>(width_ - whole * kTile));
         std::memcpy(&w_all, row + whole * kTile, static_cast<std::size_t>(width_ - whole * kTile));
         row_any_[static_cast<std::size_t>(whole)] |= nonzero_bytes(w_any);

@@ -1,5 +1,5 @@
 // Per-frame summary of a silhouette mask for conservative rectangle tests:
-// the mask is cut into 8x8-pixel tiles and two summed-area tables count the
+// the mask is cut into 4x4-pixel tiles and two summed-area tables count the
 // tiles that hold a non-zero pixel and the tiles that are wholly non-zero.
 // A rectangle test answers in O(1) and only ever errs towards "mixed".
 #pragma once
@@ -7,13 +7,16 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 namespace hullcap {
 
 class MaskTiles {
  public:
-  static constexpr int kTileShift = 3;  // log2 of the tile side (pixels)
+  static constexpr int kTileShift = 2;  // log2 of the tile side (pixels): 4 or 8
+  // A tile row's pixels as one machine word.
+  using Word = std::conditional_t<kTileShift == 2, std::uint32_t, std::uint64_t>;
 
   // Rebuilds the tables from a CV_8UC1 mask; reuses its storage.
   void build(const cv::Mat& mask);
@@ -51,8 +54,8 @@ class MaskTiles {
   std::vector<std::int32_t> any_;   // SAT of "tile has a non-zero pixel", (tiles_y_+1) x stride_
   std::vector<std::int32_t> full_;  // SAT of "tile is wholly non-zero" (pixels past the image
                                     // edge count as non-zero: rectangles never reach them)
-  std::vector<std::uint64_t> row_any_;
-  std::vector<std::uint64_t> row_all_;
+  std::vector<Word> row_any_;       // per tile of the current tile row: OR of its pixel words
+  std::vector<Word> row_all_;       // per tile: AND of its pixel words
 };
 
 }  // namespace hullcap

@@ -90,8 +90,9 @@ TEST(MaskTiles, ConservativeAgainstBruteForce) {
         EXPECT_EQ(nz, static_cast<int>(roi.total()));
       }
       // Tile-aligned rectangles are decided exactly.
-      if (x0 % 8 == 0 && y0 % 8 == 0 && ((x1 + 1) % 8 == 0 || x1 == w - 1) &&
-          ((y1 + 1) % 8 == 0 || y1 == h - 1)) {
+      constexpr int kTile = 1 << MaskTiles::kTileShift;
+      if (x0 % kTile == 0 && y0 % kTile == 0 && ((x1 + 1) % kTile == 0 || x1 == w - 1) &&
+          ((y1 + 1) % kTile == 0 || y1 == h - 1)) {
         EXPECT_EQ(t.none(x0, y0, x1, y1), nz == 0);
         EXPECT_EQ(t.all(x0, y0, x1, y1), nz == static_cast<int>(roi.total()));
       }
