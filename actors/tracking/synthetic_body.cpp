@@ -42,11 +42,14 @@ BodyPose puppet_pose(const PuppetParams& pp) {
   BodyPose pose;
   Joints15& j = pose.joints;
   // Body frame: x forward, y left, z up, root on the floor at the origin.
-  const double hip_z = 0.53 * h;
-  J(j, Joint::kPelvis) = Vec3(0, 0, hip_z + 0.05 * h);
-  J(j, Joint::kNeck) = Vec3(0, 0, 0.855 * h);
-  J(j, Joint::kHeadTop) = Vec3(0.01 * h, 0, 0.96 * h);
-  pose.chest = Vec3(0, 0, 0.72 * h);
+  // Proportions (fractions of the standing height h) of the CMU skeletons
+  // the studio is driven by: a short head segment (Head joint to its End
+  // Site), a long shank, a short forearm.
+  const double hip_z = 0.589 * h;
+  J(j, Joint::kNeck) = Vec3(0, 0, 0.922 * h);
+  J(j, Joint::kHeadTop) = Vec3(0.005 * h, 0, 0.987 * h);
+  J(j, Joint::kPelvis) = Vec3(0, 0, 0.642 * h);
+  pose.chest = Vec3(0, 0, 0.80 * h);
   for (int s = 0; s < 2; ++s) {
     const double side = s == 0 ? 1.0 : -1.0;  // left = +y
     const Joint sh = s == 0 ? Joint::kShoulderL : Joint::kShoulderR;
@@ -56,9 +59,9 @@ BodyPose puppet_pose(const PuppetParams& pp) {
     const Joint kn = s == 0 ? Joint::kKneeL : Joint::kKneeR;
     const Joint ft = s == 0 ? Joint::kFootL : Joint::kFootR;
     const auto i = static_cast<std::size_t>(s);
-    J(j, sh) = Vec3(0, side * 0.12 * h, 0.818 * h);
+    J(j, sh) = Vec3(0, side * 0.13 * h, 0.822 * h);
     const Vec3 du = limb_dir(pp.arm_flexion[i], pp.arm_abduction[i], side);
-    J(j, el) = J(j, sh) + du * 0.186 * h;
+    J(j, el) = J(j, sh) + du * 0.19 * h;
     // The forearm bends towards the front (or up when the arm points forward).
     Vec3 fwd = Vec3::UnitX() - du.dot(Vec3::UnitX()) * du;
     if (fwd.norm() < 1e-3) fwd = Vec3::UnitZ() - du.dot(Vec3::UnitZ()) * du;
@@ -66,20 +69,20 @@ BodyPose puppet_pose(const PuppetParams& pp) {
     const Vec3 df = (du * std::cos(pp.elbow_flexion[i]) + fwd * std::sin(pp.elbow_flexion[i]));
     Vec3& wrist = s == 0 ? pose.wrist_l : pose.wrist_r;
     Vec3& finger = s == 0 ? pose.finger_l : pose.finger_r;
-    wrist = J(j, el) + df * 0.146 * h;
-    J(j, ha) = wrist + df * 0.054 * h;
-    finger = wrist + df * 0.108 * h;
-    J(j, hi) = Vec3(0, side * 0.052 * h, hip_z);
+    wrist = J(j, el) + df * 0.105 * h;
+    J(j, ha) = wrist + df * 0.03 * h;
+    finger = wrist + df * 0.06 * h;
+    J(j, hi) = Vec3(0, side * 0.058 * h, hip_z);
     const Vec3 dt = limb_dir(pp.hip_flexion[i], pp.hip_abduction[i], side);
-    J(j, kn) = J(j, hi) + dt * 0.245 * h;
+    J(j, kn) = J(j, hi) + dt * 0.25 * h;
     const Vec3 dc = limb_dir(pp.hip_flexion[i] - pp.knee_flexion[i], pp.hip_abduction[i], side);
-    J(j, ft) = J(j, kn) + dc * 0.246 * h;
+    J(j, ft) = J(j, kn) + dc * 0.29 * h;
     Vec3& toe = s == 0 ? pose.toe_l : pose.toe_r;
     toe =
-        J(j, ft) + Vec3(0.13 * h * std::cos(pp.hip_flexion[i] - pp.knee_flexion[i]), 0, -0.025 * h);
+        J(j, ft) + Vec3(0.11 * h * std::cos(pp.hip_flexion[i] - pp.knee_flexion[i]), 0, -0.03 * h);
   }
   // Stand the lowest foot point on the floor.
-  double low = std::min({J(j, Joint::kFootL).z() - 0.039 * h, J(j, Joint::kFootR).z() - 0.039 * h,
+  double low = std::min({J(j, Joint::kFootL).z() - 0.027 * h, J(j, Joint::kFootR).z() - 0.027 * h,
                          pose.toe_l.z() - 0.012 * h, pose.toe_r.z() - 0.012 * h});
   const Eigen::Matrix3d rot = Eigen::AngleAxisd(pp.yaw, Vec3::UnitZ()).toRotationMatrix();
   const Vec3 shift(pp.position.x(), pp.position.y(), -low);
@@ -98,16 +101,17 @@ void voxelise_body(const BodyPose& pose, const GridSpec& grid, SyntheticSets& ou
                    const VoxeliseOptions& options) {
   const Joints15& j = pose.joints;
   const auto at = [&](Joint k) { return j[static_cast<std::size_t>(idx(k))]; };
-  const double h = (at(Joint::kNeck) - at(Joint::kPelvis)).norm() / 0.275;
+  const double h = (at(Joint::kNeck) - at(Joint::kPelvis)).norm() / 0.28;
   const Vec3 up = (at(Joint::kNeck) - at(Joint::kPelvis)).normalized();
-  const Vec3 head_c = at(Joint::kNeck) + up * 0.075 * h;
-  const double head_r = 0.068 * h;
+  const Vec3 head_c = at(Joint::kNeck) + up * 0.032 * h;
+  const double head_r = 0.05 * h;
   std::vector<Prim> prims;
   prims.push_back({head_c, head_c, head_r, head_r, options.skin_face, pose.head_forward});
   const Vec3 none = Vec3::Zero();
-  prims.push_back({at(Joint::kNeck) - up * 0.04 * h, head_c, 0.035 * h, 0.035 * h, false, none});
+  prims.push_back({at(Joint::kNeck) - up * 0.06 * h, head_c, 0.033 * h, 0.033 * h, false, none});
   prims.push_back({at(Joint::kPelvis), pose.chest, 0.07 * h, 0.075 * h, false, none});
-  prims.push_back({pose.chest, at(Joint::kNeck) - up * 0.04 * h, 0.07 * h, 0.04 * h, false, none});
+  prims.push_back(
+      {pose.chest, at(Joint::kNeck) - up * 0.07 * h, 0.075 * h, 0.045 * h, false, none});
   for (int s = 0; s < 2; ++s) {
     const bool l = s == 0;
     const Vec3 sh = at(l ? Joint::kShoulderL : Joint::kShoulderR);

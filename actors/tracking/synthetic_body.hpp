@@ -1,7 +1,7 @@
 // A synthetic performer for tests and benchmarks of the tracker: a posable
 // puppet (BodyPose from a few joint angles) voxelised directly into the sets
 // the tracker consumes (solid hull, surface voxels, skin voxels), without
-// cameras. Proportions follow Winter's anthropometric segment table.
+// cameras. Proportions follow the CMU skeletons that drive the studio.
 #pragma once
 
 #include "runtime/core/joints.hpp"

@@ -60,8 +60,8 @@ void TrackerOptions::check() const {
   require(ratio(calf_ratio), "calf_ratio", "must be in (0, 2) (of L_stat)");
   require(ratio(reach_ratio), "reach_ratio", "must be in (0, 2) (of L_stat)");
   require(ratio(feet_height_ratio), "feet_height_ratio", "must be in (0, 2) (of L_stat)");
-  require(neck_drop_ratio >= 0 && neck_drop_ratio < 0.5, "neck_drop_ratio",
-          "must be in [0, 0.5) (of L_stat)");
+  require(head_joint_ratio >= 0 && head_joint_ratio < 0.5, "head_joint_ratio",
+          "must be in [0, 0.5) (of L_stat; 0 = head_radius_ratio)");
   require(pelvis_ratio >= 0 && pelvis_ratio < 1, "pelvis_ratio", "must be in [0, 1) (0 = cap)");
   require(hand_to_elbow_ratio >= 0 && hand_to_elbow_ratio < 1, "hand_to_elbow_ratio",
           "must be in [0, 1) (0 = forearm_ratio)");
@@ -330,9 +330,13 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   if (axis.dot(ref) < 0) axis = -axis;
   cur_.head_centre = c;
   cur_.head_axis = axis;
-  J(cur_.j, Joint::kHeadTop) = c + axis * body_.head_radius;
-  cur_.b = c - axis * body_.head_radius;
-  J(cur_.j, Joint::kNeck) = cur_.b - axis * options_.neck_drop_ratio * body_.stature;
+  // The paper's T and B are where the sphere meets the axis; the truth's head
+  // joints lie inside the head (see README), at head_joint_ratio * L.
+  const double rj =
+      options_.head_joint_ratio > 0 ? options_.head_joint_ratio * body_.stature : body_.head_radius;
+  J(cur_.j, Joint::kHeadTop) = c + axis * rj;
+  cur_.b = c - axis * rj;
+  J(cur_.j, Joint::kNeck) = cur_.b;
   cur_.b2f = orthogonal_unit(face_c - c, axis, prev_.b2f);
   deactivate(set_a_);
   return true;

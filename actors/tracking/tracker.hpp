@@ -25,31 +25,33 @@ struct TrackerOptions {
   // camera-facing skin, so it is the default.
   bool use_hull = true;
 
-  // Anthropometric ratios of the standing height L_stat (paper, section 5).
-  double head_radius_ratio = 1.0 / 16;  // R_head / L_stat
-  double torso_length_ratio = 3.0 / 8;  // L_torso / L_stat: cylinder used to segment the torso
-  double torso_radius_ratio = 0.085;    // R_torso / L_stat (not in the paper; see README)
-  double forearm_ratio = 1.0 / 6;       // L_farm / L_stat: sphere that collects a forearm
-  double arm_ratio = 1.0 / 6;           // L_arm / L_stat: elbow to shoulder
-  double thigh_ratio = 1.0 / 4;         // L_thigh / L_stat
-  double calf_ratio = 1.0 / 4;          // L_calf / L_stat
-  double reach_ratio = 0.5;             // radius of the hands / arms sphere at B, / L_stat
-  double feet_height_ratio = 1.0 / 8;   // feet components at init lie below this, / L_stat
+  // Anthropometric ratios of the standing height L_stat: the paper's
+  // (section 5) where marked, else the CMU skeletons' proportions (README).
+  double head_radius_ratio = 1.0 / 16;  // R_head / L_stat (paper)
+  double torso_length_ratio =
+      3.0 / 8;                         // L_torso / L_stat: cylinder that segments the torso (paper)
+  double torso_radius_ratio = 0.085;   // R_torso / L_stat (not in the paper; see README)
+  double forearm_ratio = 1.0 / 6;      // L_farm / L_stat: sphere that collects a forearm (paper)
+  double arm_ratio = 0.19;             // L_arm / L_stat: elbow to shoulder (paper: 1/6)
+  double thigh_ratio = 0.25;           // L_thigh / L_stat (paper)
+  double calf_ratio = 0.29;            // L_calf / L_stat: knee to ankle (paper: 1/4)
+  double reach_ratio = 0.55;           // hands / arms sphere radius at B, / L_stat (paper: 1/2)
+  double feet_height_ratio = 1.0 / 8;  // feet components at init lie below this, / L_stat
 
   // Offsets from the shape features the paper finds (sphere/axis
   // intersections, cap centres, ellipsoid extrema) to the internal joint
   // centres of the truth skeleton, as ratios of L_stat (Winter's
   // anthropometric segment table; see README). 0 = the paper as written.
-  double neck_drop_ratio = 0.0;    // neck = B moved this far down the head axis
-  double pelvis_ratio = 0.30;      // pelvis = B + D_t2d * this * L_stat (paper: torso_length_ratio)
-  double hand_to_elbow_ratio = 0;  // hand centre to elbow (0 = forearm_ratio)
+  double head_joint_ratio = 0.03;     // T, B at C -/+ this along the head axis (0 = R_head, paper)
+  double pelvis_ratio = 0.28;         // pelvis = B + D_t2d * this * L_stat (0 = the cap, paper)
+  double hand_to_elbow_ratio = 0.13;  // hand centre to elbow, / L_stat (0 = forearm_ratio, paper)
   double ankle_height_ratio = 0.039;  // ankle above the sole (Winter), / L_stat
   double foot_clear_ratio = 0.08;  // calf axis from calf voxels this far above the sole, / L_stat
   // Shoulders: the paper's S = E + unit(Cog(V_arm) - E) * L_arm, pulled
   // towards an anthropometric prior on the torso frame by this weight.
   double shoulder_prior_weight = 0;         // 0 = the paper, 1 = the prior's direction only
-  double shoulder_drop_ratio = 0.052;       // prior: shoulders this far below B along D_t2d
-  double shoulder_half_width_ratio = 0.12;  // prior: and this far to either side along D_l2r
+  double shoulder_drop_ratio = 0.10;        // prior: shoulders this far below B along D_t2d
+  double shoulder_half_width_ratio = 0.13;  // prior: and this far to either side along D_l2r
 
   // Initialisation: the head sphere must be at least this full of hull
   // voxels (fraction of its volume; hull input only), which tells the face

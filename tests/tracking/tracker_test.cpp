@@ -78,12 +78,8 @@ TEST_P(TrackerGrid, InitialisesAllJointsOnAStandingPose) {
   const PoseResult r = tracker.update(f.input(g, 0));
   ASSERT_EQ(r.state, TrackState::kTracking) << describe(r, pose);
   EXPECT_TRUE(r.has_joints);
-  // Shoulders and the head top carry the paper's anthropometric ratios,
-  // which differ from the puppet's (Winter's) proportions by a few cm.
+  const double tol = GetParam() >= 128 ? 0.05 : 0.07;
   for (int k = 0; k < kNumJoints; ++k) {
-    const bool ratio_bound =
-        k == idx(Joint::kHeadTop) || k == idx(Joint::kShoulderL) || k == idx(Joint::kShoulderR);
-    const double tol = (GetParam() >= 128 ? 0.06 : 0.08) + (ratio_bound ? 0.03 : 0.0);
     EXPECT_LT(joint_error(r, pose, k), tol)
         << kJointNames[static_cast<std::size_t>(k)] << " " << describe(r, pose);
     EXPECT_TRUE(r.tracked[static_cast<std::size_t>(k)]);
@@ -175,6 +171,8 @@ void expect_tracked_well(const std::vector<PoseResult>& rs, const std::vector<Bo
                          double mean_mm, double max_mm) {
   print_worst(rs, truth);
   const Summary s = summarise(rs, truth);
+  std::printf("  %d/%d frames tracking, mean %.1f mm, max %.1f mm\n", s.tracking, s.frames,
+              s.mean_mm, s.max_mm);
   EXPECT_EQ(s.tracking, s.frames);
   EXPECT_LT(s.mean_mm, mean_mm);
   EXPECT_LT(s.max_mm, max_mm);
@@ -196,7 +194,7 @@ TEST(Tracker, FollowsArmsRaisingSideways) {
         return p;
       },
       &truth);
-  expect_tracked_well(rs, truth, 50, 130);
+  expect_tracked_well(rs, truth, 25, 60);
 }
 
 TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
@@ -211,7 +209,7 @@ TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
         return p;
       },
       &truth);
-  expect_tracked_well(rs, truth, 55, 150);
+  expect_tracked_well(rs, truth, 25, 70);
 }
 
 TEST(Tracker, FollowsWalkingSteps) {
@@ -230,7 +228,7 @@ TEST(Tracker, FollowsWalkingSteps) {
         return p;
       },
       &truth);
-  expect_tracked_well(rs, truth, 55, 150);
+  expect_tracked_well(rs, truth, 35, 120);
 }
 
 TEST(Tracker, FollowsJoinedHands) {
@@ -242,7 +240,7 @@ TEST(Tracker, FollowsJoinedHands) {
       [](int i) {
         PuppetParams p;
         p.arm_flexion = {ramp(i, 5, 25, 0.0, 1.1), ramp(i, 5, 25, 0.0, 1.1)};
-        p.arm_abduction = {ramp(i, 5, 25, 0.2, -0.35), ramp(i, 5, 25, 0.2, -0.35)};
+        p.arm_abduction = {ramp(i, 5, 25, 0.2, -0.42), ramp(i, 5, 25, 0.2, -0.42)};
         p.elbow_flexion = {ramp(i, 5, 25, 0.3, 0.2), ramp(i, 5, 25, 0.3, 0.2)};
         return p;
       },
@@ -250,7 +248,7 @@ TEST(Tracker, FollowsJoinedHands) {
   bool joined = false;
   for (const auto& r : rs) joined = joined || r.hands == HandsCase::kJoined;
   EXPECT_TRUE(joined);
-  expect_tracked_well(rs, truth, 60, 170);
+  expect_tracked_well(rs, truth, 30, 100);
 }
 
 TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
@@ -272,7 +270,7 @@ TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
   EXPECT_EQ(rs[15].hands, HandsCase::kOne);
   EXPECT_TRUE(rs[15].tracked[static_cast<std::size_t>(idx(Joint::kHandR))]);
   EXPECT_EQ(rs[30].hands, HandsCase::kTwoDistinct);
-  expect_tracked_well(rs, truth, 55, 150);
+  expect_tracked_well(rs, truth, 25, 70);
 }
 
 TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
@@ -288,7 +286,7 @@ TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
         return p;
       },
       &truth);
-  expect_tracked_well(rs, truth, 50, 130);
+  expect_tracked_well(rs, truth, 25, 70);
   // Facing -x at the end: the subject's left is now -y.
   const PoseResult& last = rs.back();
   EXPECT_LT(last.joints[static_cast<std::size_t>(idx(Joint::kHandL))].y(), 0);
