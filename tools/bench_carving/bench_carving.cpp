@@ -12,8 +12,11 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+#include <cstdio>
 #include <map>
 #include <memory>
+#include <string>
 #include <tuple>
 
 namespace hullcap {
@@ -118,7 +121,65 @@ BENCHMARK(BM_VisibilitySkin)
     ->UseRealTime()
     ->Unit(benchmark::kMicrosecond);
 
+// Side by side in one run, as ratios (the machine may be shared): cpu, gold
+// and, when built in, Open3D on the same masks. Each timed for >= `seconds`.
+template <typename Fn>
+double rate(double seconds, Fn&& fn) {
+  fn();
+  const auto start = std::chrono::steady_clock::now();
+  int runs = 0;
+  double elapsed = 0;
+  do {
+    fn();
+    ++runs;
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  } while (runs < 2 || elapsed < seconds);
+  return runs / elapsed;
+}
+
+void print_side_by_side(int n, int width, int height) {
+  const Scene& s = scene(width, height);
+  CarveOptions o;
+  o.grid = GridSpec::default_volume(n);
+  auto cpu = std::move(Carver::create(o).value());
+  o.backend = CarveBackend::kGold;
+  auto gold = std::move(Carver::create(o).value());
+  Occupancy a, b;
+  const double r_cpu = rate(1.0, [&] { cpu->carve(s.rig, s.masks, a); });
+  const double r_gold = rate(0.5, [&] { gold->carve(s.rig, s.masks, b); });
+  std::printf("side-by-side %d^3 @%dx%d, 4 cameras: cpu %.1f/s, gold %.2f/s (cpu/gold %.1fx, %s)",
+              n, width, height, r_cpu, r_gold, r_cpu / r_gold, a == b ? "identical" : "DIFFERENT");
+#if defined(HULLCAP_BENCH_OPEN3D)
+  Open3dCarver peer(s.rig, s.masks, o.grid);
+  std::size_t kept = 0;
+  const double r_o3d = rate(0.1, [&] { kept = peer.carve(); });
+  std::printf(", open3d %.3f/s (cpu/open3d %.0fx; open3d kept %zu voxels, cpu %lld)", r_o3d,
+              r_cpu / r_o3d, kept, static_cast<long long>(a.count()));
+#endif
+  std::printf("\n");
+}
+
 }  // namespace
 }  // namespace hullcap
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  // --no_side_by_side skips the ratio table (Google Benchmark never sees it).
+  bool side_by_side = true;
+  int kept = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--no_side_by_side") {
+      side_by_side = false;
+    } else {
+      argv[kept++] = argv[i];
+    }
+  }
+  argc = kept;
+  if (side_by_side) {
+    hullcap::print_side_by_side(64, 320, 240);
+    hullcap::print_side_by_side(128, 640, 480);
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
