@@ -4,8 +4,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace hullcap {
 
@@ -17,6 +19,9 @@ void BackgroundOptions::check() const {
   positive(noise_floor, "noise_floor");
   positive(chroma_threshold, "chroma_threshold");
   positive(brightness_threshold, "brightness_threshold");
+  if (!(edge_spread >= 0 && edge_spread <= 10))
+    throw Error(
+        fmt::format("segmentation options: edge_spread must be in [0, 10] (got {})", edge_spread));
   if (!(shadow_min_brightness > 0 && shadow_min_brightness < 1))
     throw Error(
         fmt::format("segmentation options: shadow_min_brightness must be in (0, 1) (got {})",
@@ -58,10 +63,23 @@ BackgroundModel::BackgroundModel(const std::vector<cv::Mat>& frames,
   mean64.convertTo(mean_, CV_8UC3);  // saturating, rounded
   spread_.create(size, CV_32F);
   const double floor2 = options_.noise_floor * options_.noise_floor;
+  // Local contrast: the largest per-channel morphological gradient, spread
+  // over a 5x5 neighbourhood.
+  cv::Mat contrast;
+  {
+    const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+    cv::Mat grad;
+    cv::morphologyEx(mean_, grad, cv::MORPH_GRADIENT, k3);
+    std::vector<cv::Mat> ch;
+    cv::split(grad, ch);
+    contrast = cv::max(cv::max(ch[0], ch[1]), ch[2]);
+    cv::dilate(contrast, contrast, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
+  }
   for (int y = 0; y < size.height; ++y) {
     const auto* m = mean64.ptr<cv::Vec3d>(y);
     const auto* s2 = sum2.ptr<cv::Vec3d>(y);
     auto* out = spread_.ptr<float>(y);
+    const auto* cst = contrast.ptr<std::uint8_t>(y);
     for (int x = 0; x < size.width; ++x) {
       double var = 0;
       for (int c = 0; c < 3; ++c) var += s2[x][c] / n - m[x][c] * m[x][c];
@@ -69,7 +87,8 @@ BackgroundModel::BackgroundModel(const std::vector<cv::Mat>& frames,
       // A frame differs from the mean by the frame's noise plus the mean's
       // own error (variance / n).
       const double frame_var = std::max(var, floor2) * (1.0 + 1.0 / n);
-      out[x] = static_cast<float>(std::sqrt(frame_var));
+      const double edge = options_.edge_spread * cst[x];
+      out[x] = static_cast<float>(std::sqrt(frame_var + edge * edge));
     }
   }
   update_thresholds();
@@ -77,28 +96,40 @@ BackgroundModel::BackgroundModel(const std::vector<cv::Mat>& frames,
 
 void BackgroundModel::update_thresholds() {
   chroma_k_.create(spread_.size(), CV_32F);
+  quick_.create(spread_.size(), CV_8UC3);
   const float t = static_cast<float>(options_.chroma_threshold);
+  const double tq =
+      std::min(options_.chroma_threshold, options_.brightness_threshold) / std::sqrt(3.0);
   for (int y = 0; y < spread_.rows; ++y) {
     const float* s = spread_.ptr<float>(y);
     float* k = chroma_k_.ptr<float>(y);
-    for (int x = 0; x < spread_.cols; ++x) k[x] = (t * s[x]) * (t * s[x]);
+    std::uint8_t* q = quick_.ptr<std::uint8_t>(y);
+    for (int x = 0; x < spread_.cols; ++x) {
+      k[x] = (t * s[x]) * (t * s[x]);
+      // A small margin keeps float rounding at the bound on the slow path.
+      const double bound = std::floor(tq * s[x] * 0.999 - 0.01);
+      q[3 * x] = q[3 * x + 1] = q[3 * x + 2] =
+          static_cast<std::uint8_t>(std::clamp(bound, 0.0, 255.0));
+    }
   }
 }
 
 namespace {
 
-// One row of the distortion test. With E = mean + 1 and I = pixel + 1 (the
+// The distortion test over n pixels. With E = mean + 1 and I = pixel + 1 (the
 // pedestal keeps a black background's direction defined):
 //   alpha * |E|^2 = I.E,   CD^2 * |E|^2 = |I|^2 |E|^2 - (I.E)^2.
 // Foreground: CD > tc * spread, or alpha outside [lo, hi] with a brightness
 // change |alpha - 1| |E| above tb * spread. Written without divisions or
 // square roots so the compiler vectorises it.
-__attribute__((target_clones("avx2", "default"))) int classify_row(
-    const std::uint8_t* __restrict img, const std::uint8_t* __restrict mean,
-    const float* __restrict chroma_k, std::uint8_t* __restrict out, int width,
-    float brightness_ratio, float lo, float hi) {
+inline __attribute__((always_inline)) int classify_span(const std::uint8_t* __restrict img,
+                                                        const std::uint8_t* __restrict mean,
+                                                        const float* __restrict chroma_k,
+                                                        std::uint8_t* __restrict out, int n,
+                                                        float brightness_ratio, float lo,
+                                                        float hi) {
   int count = 0;
-  for (int x = 0; x < width; ++x) {
+  for (int x = 0; x < n; ++x) {
     const float i0 = static_cast<float>(img[3 * x]) + 1.0f;
     const float i1 = static_cast<float>(img[3 * x + 1]) + 1.0f;
     const float i2 = static_cast<float>(img[3 * x + 2]) + 1.0f;
@@ -120,9 +151,44 @@ __attribute__((target_clones("avx2", "default"))) int classify_row(
   return count;
 }
 
+// A row, 32 pixels at a time. Both distortions are at most |I - E|, so a
+// block whose every channel differs from the mean by at most the per-pixel
+// bound `quick` (min(tc, tb) * spread / sqrt(3), rounded down) is background
+// without the float test: same result, a fraction of the work on the
+// (mostly background) image.
+__attribute__((target_clones("avx2", "default"))) int classify_row(
+    const std::uint8_t* __restrict img, const std::uint8_t* __restrict mean,
+    const std::uint8_t* __restrict quick, const float* __restrict chroma_k,
+    std::uint8_t* __restrict out, int width, float brightness_ratio, float lo, float hi,
+    bool fast_path) {
+  constexpr int kBlock = 32;
+  int count = 0;
+  int x = 0;
+  if (fast_path) {
+    for (; x + kBlock <= width; x += kBlock) {
+      const std::uint8_t* a = img + 3 * x;
+      const std::uint8_t* b = mean + 3 * x;
+      const std::uint8_t* q = quick + 3 * x;
+      unsigned bad = 0;
+      for (int k = 0; k < 3 * kBlock; ++k) {
+        const std::uint8_t d = a[k] > b[k] ? a[k] - b[k] : b[k] - a[k];
+        bad |= d > q[k] ? 1U : 0U;
+      }
+      if (bad == 0) {
+        std::memset(out + x, 0, kBlock);
+        continue;
+      }
+      count += classify_span(a, b, chroma_k + x, out + x, kBlock, brightness_ratio, lo, hi);
+    }
+  }
+  count += classify_span(img + 3 * x, mean + 3 * x, chroma_k + x, out + x, width - x,
+                         brightness_ratio, lo, hi);
+  return count;
+}
+
 }  // namespace
 
-int BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& out) const {
+int BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& out, bool fast_path) const {
   HULLCAP_CHECK(bgr.type() == CV_8UC3 && bgr.size() == mean_.size(),
                 "classify: frame {}x{} type {} vs model {}x{}", bgr.cols, bgr.rows, bgr.type(),
                 mean_.cols, mean_.rows);
@@ -134,9 +200,9 @@ int BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& out) const {
   const auto hi = static_cast<float>(options_.highlight_max_brightness);
   int count = 0;
   for (int y = 0; y < bgr.rows; ++y)
-    count +=
-        classify_row(bgr.ptr<std::uint8_t>(y), mean_.ptr<std::uint8_t>(y), chroma_k_.ptr<float>(y),
-                     out.ptr<std::uint8_t>(y), bgr.cols, ratio, lo, hi);
+    count += classify_row(bgr.ptr<std::uint8_t>(y), mean_.ptr<std::uint8_t>(y),
+                          quick_.ptr<std::uint8_t>(y), chroma_k_.ptr<float>(y),
+                          out.ptr<std::uint8_t>(y), bgr.cols, ratio, lo, hi, fast_path);
   return count;
 }
 

@@ -14,10 +14,15 @@ struct BackgroundOptions {
   double noise_floor = 3.0;       // 8-bit levels: least per-pixel spread (the spread of one image)
   double chroma_threshold = 4.5;  // spreads: chromaticity distortion above this is foreground
   double brightness_threshold = 4.5;  // spreads: a brightness change below this is noise
-  double shadow_min_brightness =
-      0.45;  // ratio: darker than this fraction of the mean is foreground
-  double highlight_max_brightness =
-      1.3;  // ratio: brighter than this multiple of the mean is foreground
+  // Ratio: a pixel darker than this fraction of the mean is foreground even
+  // with the background's chromaticity (between it and 1: shadow).
+  double shadow_min_brightness = 0.45;
+  // Ratio: brighter than this multiple of the mean is foreground.
+  double highlight_max_brightness = 1.3;
+  // Fraction of the local background contrast (8-bit levels, 5x5 neighbourhood)
+  // added to the spread: JPEG ringing, chroma subsampling and sub-pixel shifts
+  // all concentrate on edges and fine texture.
+  double edge_spread = 0.15;
   // Throws hullcap::Error naming the bad field.
   void check() const;
 };
@@ -35,8 +40,10 @@ class BackgroundModel {
 
   // Writes 255 where bgr is foreground, 0 for background or shadow. bgr must
   // be CV_8UC3 of size(); out must be CV_8UC1 of size() (not reallocated).
-  // Returns the number of foreground pixels.
-  int classify(const cv::Mat& bgr, cv::Mat& out) const;
+  // Returns the number of foreground pixels. fast_path skips the float test
+  // for blocks well inside the noise (same result; false = every pixel
+  // through the full test, for tests).
+  int classify(const cv::Mat& bgr, cv::Mat& out, bool fast_path = true) const;
 
   // Blends the mean towards bgr by `rate` (per frame) where mask is zero
   // (pixels seen as background), for gradual light changes.
@@ -56,6 +63,7 @@ class BackgroundModel {
   cv::Mat mean_f_;    // CV_32FC3, kept only for adaptation (exact slow drift)
   cv::Mat spread_;    // CV_32F per-pixel spread of a frame minus the mean (levels)
   cv::Mat chroma_k_;  // CV_32F (chroma_threshold * spread)^2, precomputed per pixel
+  cv::Mat quick_;     // CV_8UC3 per-channel |I - E| below which a pixel is surely background
 };
 
 }  // namespace hullcap

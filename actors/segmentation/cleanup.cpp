@@ -196,7 +196,7 @@ CleanupStats RunCleaner::run(cv::Mat& mask, cv::Mat& out) {
     // Index of the gap right after run i (the leading gap exists when the
     // first run does not start at x = 0).
     const int lead = runs_[b].x0 > 0 ? 1 : 0;
-    Span span{y, runs_[b].x0, runs_[b].x1};
+    RowSpan span{y, runs_[b].x0, runs_[b].x1};
     for (int i = b + 1; i < e; ++i) {
       bool hole = false;
       if (options_.fill_holes) {
@@ -212,7 +212,7 @@ CleanupStats RunCleaner::run(cv::Mat& mask, cv::Mat& out) {
     }
     spans_.push_back(span);
   }
-  for (const Span& s : spans_) {
+  for (const RowSpan& s : spans_) {
     std::memset(out.ptr<std::uint8_t>(s.y) + s.x0, 255, static_cast<std::size_t>(s.x1 - s.x0));
     stats.pixels += s.x1 - s.x0;
   }

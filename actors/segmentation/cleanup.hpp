@@ -25,7 +25,7 @@ struct CleanupStats {
 };
 
 // One horizontal span [x0, x1) of the result on row y.
-struct Span {
+struct RowSpan {
   int y = 0;
   int x0 = 0;
   int x1 = 0;
@@ -43,7 +43,7 @@ class RunCleaner {
   // morphology. out: CV_8UC1 of the same size, written 0 | 255 (not reallocated).
   // spans() afterwards lists the result's foreground spans in row order.
   CleanupStats run(cv::Mat& mask, cv::Mat& out);
-  [[nodiscard]] const std::vector<Span>& spans() const { return spans_; }
+  [[nodiscard]] const std::vector<RowSpan>& spans() const { return spans_; }
   [[nodiscard]] const CleanupOptions& options() const { return options_; }
 
  private:
@@ -66,7 +66,7 @@ class RunCleaner {
   std::vector<Run> gaps_;
   std::vector<int> gap_row_begin_;
   std::vector<std::uint8_t> border_;
-  std::vector<Span> spans_;
+  std::vector<RowSpan> spans_;
   std::vector<Run> kept_row_;
 };
 

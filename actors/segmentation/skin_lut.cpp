@@ -181,7 +181,7 @@ SkinClassifier::SkinClassifier(const SkinTable& table, double threshold) {
     lut_[i] = table.cells[i] > 0 && table.cells[i] >= t255 - 1e-9 ? 255 : 0;
 }
 
-int SkinClassifier::classify(const cv::Mat& bgr, const std::vector<Span>& spans,
+int SkinClassifier::classify(const cv::Mat& bgr, const std::vector<RowSpan>& spans,
                              cv::Mat& skin) const {
   HULLCAP_CHECK(!lut_.empty(), "SkinClassifier::classify on an empty classifier");
   HULLCAP_CHECK(bgr.type() == CV_8UC3 && skin.type() == CV_8UC1 && bgr.size() == skin.size(),
@@ -189,7 +189,7 @@ int SkinClassifier::classify(const cv::Mat& bgr, const std::vector<Span>& spans,
   skin.setTo(0);
   int count = 0;
   const std::uint8_t* lut = lut_.data();
-  for (const Span& s : spans) {
+  for (const RowSpan& s : spans) {
     const std::uint8_t* p = bgr.ptr<std::uint8_t>(s.y) + 3 * s.x0;
     std::uint8_t* o = skin.ptr<std::uint8_t>(s.y);
     for (int x = s.x0; x < s.x1; ++x, p += 3) {

@@ -56,7 +56,7 @@ class SkinClassifier {
   }
   // skin = 255 where bgr is skin inside the spans, 0 elsewhere (the whole
   // image is written; skin is not reallocated). Returns the skin pixel count.
-  int classify(const cv::Mat& bgr, const std::vector<Span>& spans, cv::Mat& skin) const;
+  int classify(const cv::Mat& bgr, const std::vector<RowSpan>& spans, cv::Mat& skin) const;
   [[nodiscard]] double threshold() const { return threshold_; }
   [[nodiscard]] bool empty() const { return lut_.empty(); }
 

@@ -74,6 +74,28 @@ TEST(BackgroundModel, BlackBackgroundStillSeesAPerson) {
   EXPECT_EQ(classify_count(m, solid({2, 1, 3})), 0);
 }
 
+TEST(BackgroundModel, FastPathGivesTheSameMaskAsTheFullTest) {
+  for (const double noise : {0.0, 2.0, 6.0})
+    for (const double threshold : {2.0, 4.5, 9.0}) {
+      SyntheticOptions so;
+      so.noise = noise;
+      so.width = 333;  // not a multiple of the 32-pixel block
+      so.height = 97;
+      so.seed = static_cast<std::uint32_t>(noise * 10 + threshold);
+      const SyntheticScene s = make_synthetic_scene(so);
+      BackgroundOptions bo;
+      bo.chroma_threshold = threshold;
+      bo.brightness_threshold = threshold * 0.8;
+      const BackgroundModel m({s.background}, bo);
+      cv::Mat fast(s.frame.size(), CV_8UC1), full(s.frame.size(), CV_8UC1);
+      const int nf = m.classify(s.frame, fast, true);
+      const int nl = m.classify(s.frame, full, false);
+      EXPECT_EQ(nf, nl);
+      EXPECT_EQ(cv::countNonZero(fast != full), 0) << noise << " " << threshold;
+      EXPECT_EQ(nf, cv::countNonZero(full));
+    }
+}
+
 TEST(BackgroundModel, RejectsBadImages) {
   EXPECT_THROW(BackgroundModel({}, {}, "cam0"), Error);
   EXPECT_THROW(BackgroundModel({cv::Mat(4, 4, CV_8UC1, cv::Scalar(0))}, {}), Error);

@@ -88,7 +88,7 @@ TEST(RunCleaner, MatchesOpenCvReferenceOnRandomMasks) {
     EXPECT_EQ(fs.pixels, rs.pixels);
     // Spans cover exactly the result.
     cv::Mat from_spans = cv::Mat::zeros(mask.size(), CV_8UC1);
-    for (const Span& s : c.spans()) from_spans.row(s.y).colRange(s.x0, s.x1).setTo(255);
+    for (const RowSpan& s : c.spans()) from_spans.row(s.y).colRange(s.x0, s.x1).setTo(255);
     ASSERT_EQ(cv::countNonZero(from_spans != out), 0);
   }
 }

@@ -14,10 +14,12 @@
 #include <spdlog/spdlog.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <memory>
 
 namespace hullcap {
@@ -33,6 +35,7 @@ struct BenchSegmentArgs {
   double baseline_threshold = 30;
   SegmentationOptions options;
   bool no_fill_holes = false;
+  std::string dump;  // folder: write frame 0's masks and an error overlay per camera
 };
 
 std::int64_t cpu_ns(clockid_t clock) {
@@ -117,6 +120,27 @@ struct Counts {
   int empty = 0, covered = 0;
 };
 
+// Writes, per camera, frame 0's silhouette and skin, and (with truth) an
+// overlay: green = missed person, red = false foreground, magenta = skin.
+void dump_masks(MaskSetSegmenter& seg, const Input& in, const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  MaskSet out;
+  seg.segment(in.frames[0], out);
+  for (std::size_t c = 0; c < out.silhouettes.size(); ++c) {
+    const std::string base = fmt::format("{}/cam{}", dir, c);
+    cv::imwrite(base + "_sil.png", out.silhouettes[c]);
+    cv::imwrite(base + "_skin.png", out.skins[c]);
+    if (in.sil_truth.empty()) continue;
+    cv::Mat overlay = in.frames[0][c] / 2;
+    const cv::Mat& t = in.sil_truth[0][c];
+    overlay.setTo(cv::Scalar(0, 255, 0), t & ~out.silhouettes[c]);
+    overlay.setTo(cv::Scalar(0, 0, 255), out.silhouettes[c] & ~t);
+    overlay.setTo(cv::Scalar(255, 0, 255), out.skins[c]);
+    cv::imwrite(base + "_errors.png", overlay);
+  }
+  std::printf("wrote frame 0's masks to %s\n", dir.c_str());
+}
+
 void run_accuracy(MaskSetSegmenter& seg, const Input& in, const std::vector<std::string>& names) {
   const std::size_t n = in.backgrounds.size();
   std::vector<Counts> counts(n);
@@ -193,6 +217,7 @@ int run(const BenchSegmentArgs& a) {
   std::printf("bench segment: %s; %d worker threads; machine may be shared\n", in.what.c_str(),
               tbb::info::default_concurrency());
 
+  if (!a.dump.empty()) dump_masks(seg, in, a.dump);
   if (a.accuracy) {
     if (in.sil_truth.empty()) throw Error("--accuracy needs true masks");
     run_accuracy(seg, in, names);
@@ -304,6 +329,8 @@ HULLCAP_COMMAND(
       app.add_option("--skin-table", o.skin_table, "skin table file (default: shipped)");
       app.add_option("--skin-threshold", o.skin_threshold,
                      "skin probability threshold (default: the table's)");
+      app.add_option("--dump", a->dump,
+                     "write frame 0 masks (and an error overlay with truth) here");
       app.add_option("--baseline-threshold", a->baseline_threshold,
                      "grey-level threshold of the OpenCV baseline");
       return [a] { return hullcap::run(*a); };
