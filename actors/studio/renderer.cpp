@@ -183,6 +183,15 @@ ScreenBox screen_box(const Camera& cam, const Vector3d& bmin, const Vector3d& bm
   return b;
 }
 
+// dst[i] = clamp(dst[i] + noise[i], 0, 255); written so that GCC vectorises it.
+void add_saturated(unsigned char* __restrict dst, const std::int8_t* __restrict noise,
+                   std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int16_t v = static_cast<std::int16_t>(dst[i] + noise[i]);
+    dst[i] = static_cast<unsigned char>(std::min<std::int16_t>(std::max<std::int16_t>(v, 0), 255));
+  }
+}
+
 double smoothstep01(double x) {
   x = std::clamp(x, 0.0, 1.0);
   return x * x * (3 - 2 * x);
@@ -420,10 +429,7 @@ void Renderer::add_noise(cv::Mat& bgr, int camera, std::uint64_t frame, std::uin
                     [&](const tbb::blocked_range<int>& r) {
                       const std::size_t begin = static_cast<std::size_t>(r.begin()) * row_bytes;
                       const std::size_t end = static_cast<std::size_t>(r.end()) * row_bytes;
-                      for (std::size_t i = begin; i < end; ++i) {
-                        const int v = static_cast<int>(data[i]) + static_cast<int>(noise[i]);
-                        data[i] = static_cast<unsigned char>(v < 0 ? 0 : (v > 255 ? 255 : v));
-                      }
+                      add_saturated(data + begin, noise + begin, end - begin);
                     });
 }
 

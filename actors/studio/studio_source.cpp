@@ -13,6 +13,9 @@ StudioSource::StudioSource(std::vector<BodyPose> frames, double fps, Rig rig, St
   if (!(fps_ > 0)) throw Error(fmt::format("studio: fps must be > 0, got {}", fps_));
 }
 
+StudioSource::StudioSource(const MotionClip& clip, Rig rig, StudioOptions options)
+    : StudioSource(clip.frames, clip.fps, std::move(rig), std::move(options)) {}
+
 const BodyPose& StudioSource::pose(int frame) const {
   HULLCAP_CHECK(frame >= 0 && frame < frames(), "frame {} out of range 0..{}", frame, frames());
   return frames_[static_cast<std::size_t>(frame)];
@@ -47,7 +50,7 @@ TruthRecord StudioSource::truth(int frame) const {
   TruthRecord r;
   r.frame = frame;
   r.t = frame / fps_;
-  r.joints = p.joints;
+  r.joints = truth_from_body(p);
   bool inside = p.in_volume;
   for (const auto& j : p.joints) {
     inside = inside && (j.array() >= options_.volume.min.array()).all() &&

@@ -6,6 +6,7 @@
 #include "actors/studio/renderer.hpp"
 #include "runtime/core/joints.hpp"
 #include "runtime/geometry/voxel_grid.hpp"
+#include "runtime/motion/motion.hpp"
 #include "runtime/poses/poses_io.hpp"
 
 #include <opencv2/core.hpp>
@@ -29,6 +30,8 @@ class StudioSource {
  public:
   // `frames` are the performer's poses at t = i / fps (world metres).
   StudioSource(std::vector<BodyPose> frames, double fps, Rig rig, StudioOptions options);
+  // A motion clip (runtime/motion): its frames at its fps.
+  StudioSource(const MotionClip& clip, Rig rig, StudioOptions options);
 
   [[nodiscard]] int frames() const { return static_cast<int>(frames_.size()); }
   [[nodiscard]] double fps() const { return fps_; }
