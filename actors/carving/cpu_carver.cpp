@@ -376,11 +376,24 @@ class BlockCarver {
     ++counters.nodes;
     const Eigen::Vector3d lo = g_.centre(x0, y0, z0);
     const Eigen::Vector3d hi = g_.centre(x1 - 1, y1 - 1, z1 - 1);
-    for (std::uint32_t a = active; a != 0; a &= a - 1) {
+    // The camera that carved the last node is tried first: neighbouring
+    // nodes tend to fall outside the same silhouette.
+    std::uint32_t order = active;
+    if (((active >> hint_) & 1U) != 0) {
+      const Verdict verdict = classify(params_[static_cast<std::size_t>(hint_)],
+                                       tiles_[static_cast<std::size_t>(hint_)], lo, hi);
+      if (verdict == Verdict::kOutside) return;
+      if (verdict == Verdict::kInside) active &= ~(1U << hint_);
+      order &= ~(1U << hint_);
+    }
+    for (std::uint32_t a = order; a != 0; a &= a - 1) {
       const int c = std::countr_zero(a);
       const Verdict verdict = classify(params_[static_cast<std::size_t>(c)],
                                        tiles_[static_cast<std::size_t>(c)], lo, hi);
-      if (verdict == Verdict::kOutside) return;
+      if (verdict == Verdict::kOutside) {
+        hint_ = c;
+        return;
+      }
       if (verdict == Verdict::kInside) active &= ~(1U << c);
     }
     if (active == 0) {
@@ -465,6 +478,7 @@ class BlockCarver {
   const std::vector<MaskTiles>& tiles_;
   std::uint64_t* words_;
   RowFn row_fn_ = select_row_fn();
+  int hint_ = 0;  // camera that carved the last node
 };
 
 }  // namespace

@@ -56,17 +56,19 @@ void MaskTiles::build(const cv::Mat& mask) {
       }
     }
     // Summed-area tables, one tile row at a time.
-    std::int32_t run_any = 0;
-    std::int32_t run_full = 0;
+    std::uint16_t run_any = 0;
+    std::uint16_t run_full = 0;
     const std::size_t above = static_cast<std::size_t>(ty) * static_cast<std::size_t>(stride_);
     const std::size_t here = above + static_cast<std::size_t>(stride_);
     for (int tx = 0; tx < tiles_x_; ++tx) {
-      run_any += row_any_[static_cast<std::size_t>(tx)] != 0 ? 1 : 0;
-      run_full += row_all_[static_cast<std::size_t>(tx)] == kHigh ? 1 : 0;
+      // 16-bit arithmetic that wraps around, on purpose (see MaskTiles::sum).
+      run_any = static_cast<std::uint16_t>(run_any + (row_any_[static_cast<std::size_t>(tx)] != 0));
+      run_full =
+          static_cast<std::uint16_t>(run_full + (row_all_[static_cast<std::size_t>(tx)] == kHigh));
       any_[here + static_cast<std::size_t>(tx) + 1] =
-          any_[above + static_cast<std::size_t>(tx) + 1] + run_any;
+          static_cast<std::uint16_t>(any_[above + static_cast<std::size_t>(tx) + 1] + run_any);
       full_[here + static_cast<std::size_t>(tx) + 1] =
-          full_[above + static_cast<std::size_t>(tx) + 1] + run_full;
+          static_cast<std::uint16_t>(full_[above + static_cast<std::size_t>(tx) + 1] + run_full);
     }
   }
 }

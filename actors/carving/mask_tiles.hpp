@@ -25,17 +25,26 @@ class MaskTiles {
   // Rectangle [x0, x1] x [y0, y1] in pixels, inclusive, inside the image.
   // none(): true only if every pixel of it is zero.
   [[nodiscard]] bool none(int x0, int y0, int x1, int y1) const {
-    return sum(any_, x0, y0, x1, y1) == 0;
+    const int tiles = tile_count(x0, y0, x1, y1);
+    return tiles < kMaxExactTiles && sum(any_, x0, y0, x1, y1) == 0;
   }
   // all(): true only if every pixel of it is non-zero.
   [[nodiscard]] bool all(int x0, int y0, int x1, int y1) const {
-    const int tx0 = x0 >> kTileShift, tx1 = x1 >> kTileShift;
-    const int ty0 = y0 >> kTileShift, ty1 = y1 >> kTileShift;
-    return sum(full_, x0, y0, x1, y1) == (tx1 - tx0 + 1) * (ty1 - ty0 + 1);
+    const int tiles = tile_count(x0, y0, x1, y1);
+    return tiles < kMaxExactTiles && sum(full_, x0, y0, x1, y1) == tiles;
   }
 
  private:
-  [[nodiscard]] int sum(const std::vector<std::int32_t>& sat, int x0, int y0, int x1,
+  // The tables hold 16-bit counts that wrap around (half the cache of 32-bit
+  // ones): a rectangle's sum is exact modulo 2^16, so rectangles of 2^16 tiles
+  // or more are never decided (answered "mixed", which is always safe).
+  static constexpr int kMaxExactTiles = 1 << 16;
+
+  [[nodiscard]] static int tile_count(int x0, int y0, int x1, int y1) {
+    return ((x1 >> kTileShift) - (x0 >> kTileShift) + 1) *
+           ((y1 >> kTileShift) - (y0 >> kTileShift) + 1);
+  }
+  [[nodiscard]] int sum(const std::vector<std::uint16_t>& sat, int x0, int y0, int x1,
                         int y1) const {
     const int tx0 = x0 >> kTileShift, tx1 = (x1 >> kTileShift) + 1;
     const int ty0 = y0 >> kTileShift, ty1 = (y1 >> kTileShift) + 1;
@@ -43,19 +52,19 @@ class MaskTiles {
       return sat[static_cast<std::size_t>(ty) * static_cast<std::size_t>(stride_) +
                  static_cast<std::size_t>(tx)];
     };
-    return at(tx1, ty1) - at(tx0, ty1) - at(tx1, ty0) + at(tx0, ty0);
+    return static_cast<std::uint16_t>(at(tx1, ty1) - at(tx0, ty1) - at(tx1, ty0) + at(tx0, ty0));
   }
 
   int width_ = 0;
   int height_ = 0;
   int tiles_x_ = 0;
   int tiles_y_ = 0;
-  int stride_ = 0;                  // tiles_x_ + 1
-  std::vector<std::int32_t> any_;   // SAT of "tile has a non-zero pixel", (tiles_y_+1) x stride_
-  std::vector<std::int32_t> full_;  // SAT of "tile is wholly non-zero" (pixels past the image
-                                    // edge count as non-zero: rectangles never reach them)
-  std::vector<Word> row_any_;       // per tile of the current tile row: OR of its pixel words
-  std::vector<Word> row_all_;       // per tile: AND of its pixel words
+  int stride_ = 0;                   // tiles_x_ + 1
+  std::vector<std::uint16_t> any_;   // SAT of "tile has a non-zero pixel", (tiles_y_+1) x stride_
+  std::vector<std::uint16_t> full_;  // SAT of "tile is wholly non-zero" (pixels past the image
+                                     // edge count as non-zero: rectangles never reach them)
+  std::vector<Word> row_any_;        // per tile of the current tile row: OR of its pixel words
+  std::vector<Word> row_all_;        // per tile: AND of its pixel words
 };
 
 }  // namespace hullcap

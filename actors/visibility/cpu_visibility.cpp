@@ -41,6 +41,7 @@ struct CpuVisibility::Impl {
   std::unique_ptr<tbb::task_arena> arena;
   std::vector<Eigen::Vector3d> centres;            // of the surface voxels, world metres
   std::vector<std::vector<std::uint64_t>> buffer;  // per camera: (depth bits << 32) | surface id
+  std::vector<cv::Size> buffer_size;               // per camera: item-buffer size, pixels
   std::vector<std::vector<std::uint8_t>> seen;     // per camera, per surface voxel
   std::vector<std::vector<std::int32_t>> pixel;    // per camera, per surface voxel: v * w + u
 };
@@ -72,6 +73,7 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
   m.centres.resize(ns);
   for (std::size_t s = 0; s < ns; ++s) m.centres[s] = g.centre(out.surface[s]);
   m.buffer.resize(ncam);
+  m.buffer_size.resize(ncam);
   m.seen.resize(ncam);
   m.pixel.resize(ncam);
   const double diagonal = g.voxel_size().norm();
@@ -81,7 +83,13 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
     const Camera& cam = rig.cameras[c];
     const int bw = (cam.width + ds - 1) / ds, bh = (cam.height + ds - 1) / ds;
     auto& buf = m.buffer[c];
-    buf.assign(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh), kEmptyPixel);
+    // Buffers stay allocated and empty between frames: only the rectangle
+    // written is read back and cleared, not the whole image.
+    if (m.buffer_size[c] != cv::Size(bw, bh)) {
+      buf.assign(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh), kEmptyPixel);
+      m.buffer_size[c] = cv::Size(bw, bh);
+    }
+    int rx0 = bw, ry0 = bh, rx1 = -1, ry1 = -1;
     auto& seen = m.seen[c];
     seen.assign(ns, 0);
     auto& pix = m.pixel[c];
@@ -99,6 +107,7 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
       if (distorted) n = cam.distort(n);
       const double u = fx * n.x() + skew * n.y() + cx;
       const double v = fy * n.y() + cy;
+      if (!std::isfinite(u) || !std::isfinite(v)) continue;
       const double fu = std::floor(u + 0.5), fv = std::floor(v + 0.5);
       if (fu >= 0 && fv >= 0 && fu < cam.width && fv < cam.height) {
         pix[s] = static_cast<std::int32_t>(fv) * cam.width + static_cast<std::int32_t>(fu);
@@ -111,6 +120,10 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
       const double y0 = std::max(0.0, std::floor(vb - rv + 0.5));
       const double y1 = std::min(bh - 1.0, std::floor(vb + rv + 0.5));
       if (x0 > x1 || y0 > y1) continue;
+      rx0 = std::min(rx0, static_cast<int>(x0));
+      rx1 = std::max(rx1, static_cast<int>(x1));
+      ry0 = std::min(ry0, static_cast<int>(y0));
+      ry1 = std::max(ry1, static_cast<int>(y1));
       const auto depth = std::bit_cast<std::uint32_t>(static_cast<float>(p.z()));
       const std::uint64_t key = (std::uint64_t{depth} << 32) | static_cast<std::uint64_t>(s);
       for (int y = static_cast<int>(y0); y <= static_cast<int>(y1); ++y) {
@@ -120,8 +133,13 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
         }
       }
     }
-    for (const std::uint64_t key : buf) {
-      if (key != kEmptyPixel) seen[key & 0xffffffffU] = 1;
+    for (int y = ry0; y <= ry1; ++y) {
+      std::uint64_t* row = &buf[static_cast<std::size_t>(y) * static_cast<std::size_t>(bw)];
+      for (int x = rx0; x <= rx1; ++x) {
+        const std::uint64_t key = row[x];
+        if (key != kEmptyPixel) seen[key & 0xffffffffU] = 1;
+        row[x] = kEmptyPixel;
+      }
     }
   };
   auto run = [&] { tbb::parallel_for(std::size_t{0}, ncam, render); };

@@ -100,6 +100,20 @@ TEST(MaskTiles, ConservativeAgainstBruteForce) {
   }
 }
 
+TEST(MaskTiles, RectanglesTooLargeForSixteenBitCountsStayMixed) {
+  // 2048 x 1024 pixels = 512 x 256 = 2^17 tiles: whole-image sums wrap.
+  for (int value : {0, 255}) {
+    const cv::Mat m(1024, 2048, CV_8UC1, cv::Scalar(value));
+    MaskTiles t;
+    t.build(m);
+    EXPECT_FALSE(t.none(0, 0, 2047, 1023));
+    EXPECT_FALSE(t.all(0, 0, 2047, 1023));
+    EXPECT_EQ(t.none(0, 0, 1023, 511), value == 0);  // 2^15 tiles: exact
+    EXPECT_EQ(t.all(0, 0, 1023, 511), value != 0);
+    EXPECT_EQ(t.none(100, 200, 1900, 1000), false);  // over 2^16 tiles
+  }
+}
+
 TEST(EdgeDistance, MeasuresToTheNearestMaskChange) {
   cv::Mat m(20, 30, CV_8UC1, cv::Scalar(0));
   m(cv::Range::all(), cv::Range(10, 30)).setTo(255);  // columns >= 10 are inside

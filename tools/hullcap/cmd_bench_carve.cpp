@@ -11,6 +11,9 @@
 
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <thread>
+#include <vector>
 
 namespace hullcap {
 namespace {
@@ -25,6 +28,7 @@ struct BenchCarveArgs {
   int threads = 0;
   bool distortion = false;
   bool visibility = false;
+  int parallel_frames = 1;
 };
 
 // Runs fn repeatedly for at least `seconds` (and at least twice); returns runs/s.
@@ -67,10 +71,36 @@ int run_bench(const BenchCarveArgs& a) {
   if (!created.ok()) throw Error(created.error());
   auto carver = std::move(created.value());
   Occupancy hull;
-  const double r = rate(a.seconds, [&] { carver->carve(rig, masks, hull); });
+  double r = 0;
+  if (a.parallel_frames <= 1) {
+    r = rate(a.seconds, [&] { carver->carve(rig, masks, hull); });
+  } else {
+    // Several frames in flight, one single-threaded carver each, as the
+    // pipeline runs a stateless stage: aggregate throughput.
+    CarveOptions single = o;
+    single.threads = 1;
+    std::vector<std::unique_ptr<Carver>> carvers;
+    for (int i = 0; i < a.parallel_frames; ++i) {
+      carvers.push_back(std::move(Carver::create(single).value()));
+    }
+    carver->carve(rig, masks, hull);
+    std::vector<double> rates(carvers.size());
+    std::vector<std::thread> workers;
+    for (std::size_t i = 0; i < carvers.size(); ++i) {
+      workers.emplace_back([&, i] {
+        Occupancy mine;
+        rates[i] = rate(a.seconds, [&] { carvers[i]->carve(rig, masks, mine); });
+      });
+    }
+    for (auto& t : workers) t.join();
+    for (double x : rates) r += x;
+  }
   fmt::print("backend={} grid={}^3 cameras={} size={}x{} distortion={} occupied={}\n",
              carver->name(), a.grid, a.cameras, w, h, a.distortion ? "yes" : "no", hull.count());
-  fmt::print("{}: {:.1f} reconstructions/s ({:.3f} ms each)\n", carver->name(), r, 1e3 / r);
+  fmt::print("{}: {:.1f} reconstructions/s ({:.3f} ms each){}\n", carver->name(), r, 1e3 / r,
+             a.parallel_frames > 1 ? fmt::format(", {} frames in flight on single-threaded carvers",
+                                                 a.parallel_frames)
+                                   : std::string());
   if (o.backend != CarveBackend::kGold && a.gold_seconds > 0) {
     CarveOptions go = o;
     go.backend = CarveBackend::kGold;
@@ -112,6 +142,9 @@ HULLCAP_COMMAND("bench carve",
                                  "measuring time of the gold reference, s (0 = skip gold)");
                   app.add_option("--threads", a->threads, "worker threads (0 = TBB default)");
                   app.add_flag("--distortion", a->distortion, "cameras with lens distortion");
+                  app.add_option("--parallel-frames", a->parallel_frames,
+                                 "frames carved at once, one single-threaded carver each")
+                      ->check(CLI::Range(1, 64));
                   app.add_flag("--visibility", a->visibility,
                                "also time visibility + skin voxels on the hull");
                   return [a] { return hullcap::run_bench(*a); };
