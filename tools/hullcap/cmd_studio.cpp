@@ -187,8 +187,9 @@ int run_studio(const StudioArgs& a) {
     writer.write_background(c, bg);
   }
 
-  // Render (serial stage, parallel inside) -> encode and write (parallel over
-  // frames in flight) -> truth and progress (serial, in order).
+  // Render -> encode and write -> truth and progress: three serial stages
+  // (each parallel inside, over rows and cameras) that overlap on different
+  // frames, so each stage's summed time is its own cost.
   struct Slot {
     int frame = 0;
     std::vector<cv::Mat> images, sils, skins;
@@ -222,7 +223,7 @@ int run_studio(const StudioArgs& a) {
                                       render_ns += monotonic_ns() - t0;
                                       return s;
                                     }) &
-          tbb::make_filter<Slot*, Slot*>(tbb::filter_mode::parallel,
+          tbb::make_filter<Slot*, Slot*>(tbb::filter_mode::serial_in_order,
                                          [&](Slot* s) {
                                            const std::int64_t t0 = monotonic_ns();
                                            tbb::parallel_for(0, source.cameras(), [&](int c) {
