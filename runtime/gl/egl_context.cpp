@@ -73,6 +73,13 @@ std::map<EGLDisplay, int>& display_refs() {
   return refs;
 }
 
+bool is_software_renderer(const std::string& renderer) {
+  for (const char* name : {"llvmpipe", "softpipe", "swrast", "SWR", "lavapipe"}) {
+    if (renderer.find(name) != std::string::npos) return true;
+  }
+  return false;
+}
+
 struct ApiChoice {
   bool gles;
   int major;
@@ -193,15 +200,22 @@ Expected<std::unique_ptr<EglContext>> EglContext::create(const EglContextOptions
     return Expected<std::unique_ptr<EglContext>>::failure(e.what());
   }
   std::vector<std::string> failures;
-  // Candidate displays in order of preference, opened lazily.
-  std::vector<std::pair<std::string, EGLDisplay>> candidates;
+  // Candidate displays: surfaceless first, then the EGL devices.
+  struct Candidate {
+    std::string label;
+    EGLDisplay handle;
+    bool software;  // an EGL device that says it is a software renderer
+  };
+  std::vector<Candidate> candidates;
   const char* client_ext = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
   if (client_ext == nullptr) eglGetError();  // EGL 1.4 without client extensions: not an error
 
   if (options.platform != EglPlatform::kDevice) {
     if (has_extension(client_ext, "EGL_MESA_platform_surfaceless")) {
-      candidates.emplace_back("surfaceless", eglGetPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA,
-                                                                   EGL_DEFAULT_DISPLAY, nullptr));
+      candidates.push_back(
+          {"surfaceless",
+           eglGetPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr),
+           false});
     } else {
       failures.emplace_back("surfaceless: EGL_MESA_platform_surfaceless not offered");
     }
@@ -235,30 +249,33 @@ Expected<std::unique_ptr<EglContext>> EglContext::create(const EglContextOptions
         if (options.device >= 0 && i != options.device) continue;
         EGLDeviceEXT dev = devices[static_cast<std::size_t>(i)];
         std::string what;
+        bool software = false;
         if (query_string != nullptr) {
           const char* dev_ext = query_string(dev, EGL_EXTENSIONS);
           if (has_extension(dev_ext, "EGL_EXT_device_drm")) {
             const char* file = query_string(dev, EGL_DRM_DEVICE_FILE_EXT);
             if (file != nullptr) what = file;
           }
-          if (what.empty() && has_extension(dev_ext, "EGL_MESA_device_software")) {
-            what = "software";
-          }
+          software = has_extension(dev_ext, "EGL_MESA_device_software");
+          if (what.empty() && software) what = "software";
           eglGetError();
         }
-        candidates.emplace_back(
-            what.empty() ? fmt::format("device {}", i) : fmt::format("device {} ({})", i, what),
-            eglGetPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, dev, nullptr));
+        candidates.push_back(
+            {what.empty() ? fmt::format("device {}", i) : fmt::format("device {} ({})", i, what),
+             eglGetPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, dev, nullptr), software});
       }
     }
   }
 
-  for (const auto& [label, handle] : candidates) {
+  // Opens one candidate: a current context, or nullptr with its reasons added.
+  auto open_candidate = [&](const Candidate& candidate) -> std::unique_ptr<EglContext> {
+    const std::string& label = candidate.label;
+    const EGLDisplay handle = candidate.handle;
     std::string why;
     std::shared_ptr<Display> display = Display::open(handle, label, &why);
     if (display == nullptr) {
       failures.push_back(why);
-      continue;
+      return nullptr;
     }
     const char* dpy_ext = eglQueryString(handle, EGL_EXTENSIONS);
     const bool no_config = has_extension(dpy_ext, "EGL_KHR_no_config_context") ||
@@ -357,6 +374,35 @@ Expected<std::unique_ptr<EglContext>> EglContext::create(const EglContextOptions
                     info.gl_version);
       return out;
     }
+    return nullptr;
+  };
+
+  // Surfaceless first. But with GLVND a machine with an NVIDIA GPU and Mesa
+  // installed offers Mesa's surfaceless platform too, which there renders in
+  // software: when surfaceless gives a software renderer and a hardware EGL
+  // device exists, the hardware device wins.
+  std::unique_ptr<EglContext> software;
+  for (const Candidate& c : candidates) {
+    if (c.software) continue;
+    std::unique_ptr<EglContext> context = open_candidate(c);
+    if (context == nullptr) continue;
+    if (!is_software_renderer(context->info().gl_renderer)) return context;
+    if (software == nullptr) software = std::move(context);
+  }
+  if (software != nullptr) {
+    if (!software->is_current()) {
+      try {
+        software->make_current();
+      } catch (const Error& e) {
+        failures.emplace_back(e.what());
+        software.reset();
+      }
+    }
+    if (software != nullptr) return software;
+  }
+  for (const Candidate& c : candidates) {
+    if (!c.software) continue;
+    if (std::unique_ptr<EglContext> context = open_candidate(c)) return context;
   }
   std::string message = "EGL unavailable";
   for (std::size_t i = 0; i < failures.size(); ++i) {

@@ -1,6 +1,8 @@
 // A headless EGL display + GL context (no window system, no surface), for the
 // GPU carver and visibility. Surfaceless Mesa platform first, then the EGL
-// device platform (NVIDIA, or Mesa without the surfaceless extension).
+// device platform (NVIDIA, or Mesa without the surfaceless extension); where
+// surfaceless renders in software but a hardware EGL device exists (NVIDIA
+// next to Mesa under GLVND), the hardware device is used.
 // Threading: the context is made current on the thread that creates it and
 // belongs to that thread for its whole life; destroy it there too.
 #pragma once
@@ -15,7 +17,7 @@
 namespace hullcap::gl {
 
 enum class EglPlatform {
-  kAuto,         // surfaceless, then device
+  kAuto,         // surfaceless, then device; a hardware device beats a software surfaceless one
   kSurfaceless,  // EGL_PLATFORM_SURFACELESS_MESA only
   kDevice,       // EGL_EXT_platform_device only
 };

@@ -3,6 +3,7 @@
 #include "actors/carving/edge_distance.hpp"
 #include "actors/carving/gold_carver.hpp"
 #include "actors/carving/synthetic.hpp"
+#include "tests/carving/carve_backend_suite.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -11,6 +12,12 @@
 #include <future>
 #include <iostream>
 #include <random>
+
+// The shared backend body runs for egl in test_carving; this binary only
+// borrows its random rigs and masks.
+namespace hullcap::testing {
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(CarveBackendTest);
+}  // namespace hullcap::testing
 
 namespace hullcap {
 namespace {
@@ -143,13 +150,13 @@ struct MethodCase {
   gl::GlApi api;
 };
 
-std::string case_name(const testing::TestParamInfo<MethodCase>& info) {
+std::string case_name(const ::testing::TestParamInfo<MethodCase>& info) {
   return to_string(info.param.method) + "_" + gl::to_string(info.param.api);
 }
 
-class EglCarverMatchesGold : public testing::TestWithParam<MethodCase> {
+class EglCarverMatchesGold : public ::testing::TestWithParam<MethodCase> {
  protected:
-  void check_scene(const Scene& s) {
+  void check_scene(const Scene& s, bool expect_nonempty = true) {
     HULLCAP_SKIP_WITHOUT_EGL_API(GetParam().api);
     auto carver = make_egl(s.grid, GetParam().method, GetParam().api);
     ASSERT_TRUE(carver.ok()) << carver.error();
@@ -162,7 +169,9 @@ class EglCarverMatchesGold : public testing::TestWithParam<MethodCase> {
               << " voxels, " << c.differences << " differ, largest edge distance " << c.needed_px
               << " px (tolerance " << kEglCarveTolerancePx << ")\n";
     RecordProperty("differences", static_cast<int>(c.differences));
-    EXPECT_GT(c.gold_count, 0) << s.name;
+    if (expect_nonempty) {
+      EXPECT_GT(c.gold_count, 0) << s.name;
+    }
     EXPECT_EQ(c.outside_tolerance, 0) << s.name << ": " << c.differences << " voxels differ, up to "
                                       << c.needed_px << " px from an edge";
     // A second carve on the same carver (resources reused) gives the same.
@@ -195,13 +204,33 @@ TEST_P(EglCarverMatchesGold, RandomRigsAndMasks) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, EglCarverMatchesGold,
-                         testing::Values(MethodCase{EglCarveMethod::kBlend, gl::GlApi::kAuto},
-                                         MethodCase{EglCarveMethod::kSinglePass, gl::GlApi::kAuto},
-                                         MethodCase{EglCarveMethod::kCompute, gl::GlApi::kAuto},
-                                         MethodCase{EglCarveMethod::kSinglePass, gl::GlApi::kGles},
-                                         MethodCase{EglCarveMethod::kCompute, gl::GlApi::kGles}),
-                         case_name);
+TEST_P(EglCarverMatchesGold, SharedSuiteRandomRigsWithinTheStrictTolerance) {
+  // The carving suite's random rigs (cameras inside and beside the box,
+  // skew, strong distortion) and masks (ellipses plus salt noise), held to
+  // kEglCarveTolerancePx rather than the suite's looser bound.
+  std::mt19937 rng(99);
+  std::uniform_int_distribution<int> dim(5, 45);
+  std::uniform_int_distribution<int> cams(1, 5);
+  for (int trial = 0; trial < 10; ++trial) {
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    Scene s;
+    s.name = "suite_random" + std::to_string(trial);
+    s.grid = GridSpec::box({-0.3, -0.5, 0.1}, {0.4, 0.2, 0.9}, dim(rng), dim(rng), dim(rng));
+    s.rig = testing::random_rig(s.grid, rng, cams(rng));
+    s.masks = testing::random_masks(s.rig, rng);
+    check_scene(s, /*expect_nonempty=*/false);
+    if (IsSkipped() || HasFailure()) return;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Methods, EglCarverMatchesGold,
+    ::testing::Values(MethodCase{EglCarveMethod::kBlend, gl::GlApi::kAuto},
+                      MethodCase{EglCarveMethod::kSinglePass, gl::GlApi::kAuto},
+                      MethodCase{EglCarveMethod::kCompute, gl::GlApi::kAuto},
+                      MethodCase{EglCarveMethod::kSinglePass, gl::GlApi::kGles},
+                      MethodCase{EglCarveMethod::kCompute, gl::GlApi::kGles}),
+    case_name);
 
 TEST(EglCarver, SlicesInSeveralPassesMatchOnePass) {
   // A small framebuffer limit forces several passes over the slices.
