@@ -12,6 +12,9 @@ function(hullcap_add_test name)
   file(STRINGS ${PROJECT_SOURCE_DIR}/tests/sanitize.txt _sanitized)
   if(name IN_LIST _sanitized)
     list(APPEND T_LABELS sanitize)
+    # gtest_discover_tests splits a second label off as a property name, so the
+    # label is also set on the area's directory, where ctest does apply it.
+    set_property(DIRECTORY APPEND PROPERTY LABELS sanitize)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
