@@ -5,9 +5,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 namespace hullcap {
@@ -394,7 +396,7 @@ class Parser {
 };
 
 Eigen::Quaterniond axis_rotation(Channel c, double degrees) {
-  const double a = degrees * (M_PI / 180.0);
+  const double a = degrees * (std::numbers::pi / 180.0);
   switch (c) {
     case Channel::kXrotation:
       return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()));
