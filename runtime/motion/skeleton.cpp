@@ -227,7 +227,7 @@ SkeletonMap map_skeleton(const BvhClip& clip) {
     top.joint = head;
     top.local = Eigen::Vector3d(0, up, 0);
     map.definition[at(BodyPointId::kHeadTop)] = fmt::format(
-        "{} + {:.6g} units along its local +y ({}: it has no End Site)", head_name, up, why);
+        "{} + {:.6g} units along its local +y ({}: no usable End Site)", head_name, up, why);
   }
   return map;
 }
