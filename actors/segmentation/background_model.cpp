@@ -206,6 +206,49 @@ int BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& out, bool fast_path) 
   return count;
 }
 
+int BackgroundModel::refine_edges(const cv::Mat& bgr, const std::vector<RowSpan>& spans,
+                                  cv::Mat& silhouette, std::vector<cv::Point>& removed,
+                                  double fraction) const {
+  const int w = bgr.cols;
+  const int h = bgr.rows;
+  removed.clear();
+  auto change = [&](int x, int y, int c) {
+    return static_cast<int>(bgr.ptr<std::uint8_t>(y)[3 * x + c]) -
+           static_cast<int>(mean_.ptr<std::uint8_t>(y)[3 * x + c]);
+  };
+  for (const RowSpan& s : spans) {
+    const int y = s.y;
+    const std::uint8_t* up = y > 0 ? silhouette.ptr<std::uint8_t>(y - 1) : nullptr;
+    const std::uint8_t* down = y + 1 < h ? silhouette.ptr<std::uint8_t>(y + 1) : nullptr;
+    for (int x = s.x0; x < s.x1; ++x) {
+      const bool border = x == s.x0 || x == s.x1 - 1 || up == nullptr || down == nullptr ||
+                          up[x] == 0 || down[x] == 0;
+      if (!border) continue;
+      // The most changed silhouette pixel nearby stands for the person.
+      int best = -1;
+      int bx = x, by = y;
+      for (int yy = std::max(0, y - 2); yy <= std::min(h - 1, y + 2); ++yy) {
+        const std::uint8_t* srow = silhouette.ptr<std::uint8_t>(yy);
+        for (int xx = std::max(0, x - 2); xx <= std::min(w - 1, x + 2); ++xx) {
+          if (srow[xx] == 0) continue;
+          const int d0 = change(xx, yy, 0), d1 = change(xx, yy, 1), d2 = change(xx, yy, 2);
+          const int m = d0 * d0 + d1 * d1 + d2 * d2;
+          if (m > best) {
+            best = m;
+            bx = xx;
+            by = yy;
+          }
+        }
+      }
+      const int p0 = change(x, y, 0), p1 = change(x, y, 1), p2 = change(x, y, 2);
+      const int dot = p0 * change(bx, by, 0) + p1 * change(bx, by, 1) + p2 * change(bx, by, 2);
+      if (static_cast<double>(dot) < fraction * best) removed.emplace_back(x, y);
+    }
+  }
+  for (const cv::Point& p : removed) silhouette.ptr<std::uint8_t>(p.y)[p.x] = 0;
+  return static_cast<int>(removed.size());
+}
+
 void BackgroundModel::adapt(const cv::Mat& bgr, const cv::Mat& mask, double rate) {
   HULLCAP_CHECK(rate >= 0 && rate < 1, "adapt: rate {} outside [0, 1)", rate);
   HULLCAP_CHECK(bgr.type() == CV_8UC3 && bgr.size() == mean_.size(), "adapt: bad frame");

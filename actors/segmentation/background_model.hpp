@@ -3,6 +3,8 @@
 // normalised by the per-pixel spread, so cast shadows are not foreground.
 #pragma once
 
+#include "actors/segmentation/cleanup.hpp"
+
 #include <opencv2/core.hpp>
 
 #include <string>
@@ -12,17 +14,17 @@ namespace hullcap {
 
 struct BackgroundOptions {
   double noise_floor = 3.0;       // 8-bit levels: least per-pixel spread (the spread of one image)
-  double chroma_threshold = 4.5;  // spreads: chromaticity distortion above this is foreground
-  double brightness_threshold = 4.5;  // spreads: a brightness change below this is noise
+  double chroma_threshold = 3.5;  // spreads: chromaticity distortion above this is foreground
+  double brightness_threshold = 3.5;  // spreads: a brightness change below this is noise
   // Ratio: a pixel darker than this fraction of the mean is foreground even
   // with the background's chromaticity (between it and 1: shadow).
-  double shadow_min_brightness = 0.45;
+  double shadow_min_brightness = 0.5;
   // Ratio: brighter than this multiple of the mean is foreground.
   double highlight_max_brightness = 1.3;
   // Fraction of the local background contrast (8-bit levels, 5x5 neighbourhood)
   // added to the spread: JPEG ringing, chroma subsampling and sub-pixel shifts
   // all concentrate on edges and fine texture.
-  double edge_spread = 0.15;
+  double edge_spread = 0.1;
   // Throws hullcap::Error naming the bad field.
   void check() const;
 };
@@ -44,6 +46,15 @@ class BackgroundModel {
   // for blocks well inside the noise (same result; false = every pixel
   // through the full test, for tests).
   int classify(const cv::Mat& bgr, cv::Mat& out, bool fast_path = true) const;
+
+  // Sub-pixel edge decision: a pixel on the silhouette's border whose change
+  // from the background, projected on the change of the most changed
+  // silhouette pixel within 2 px (taken as the person's colour), is below
+  // half of it is mostly background (a mixed or JPEG-smeared pixel) and is
+  // cleared. spans: the silhouette's spans; removed: scratch (reused).
+  // Returns the number of cleared pixels.
+  int refine_edges(const cv::Mat& bgr, const std::vector<RowSpan>& spans, cv::Mat& silhouette,
+                   std::vector<cv::Point>& removed, double fraction = 0.5) const;
 
   // Blends the mean towards bgr by `rate` (per frame) where mask is zero
   // (pixels seen as background), for gradual light changes.

@@ -17,6 +17,9 @@ void SegmentationOptions::check() const {
     throw Error(
         fmt::format("segmentation options: adaptation_rate must be in [0, 1) per frame (got {})",
                     adaptation_rate));
+  if (!(edge_fraction >= 0 && edge_fraction <= 1))
+    throw Error(fmt::format("segmentation options: edge_fraction must be in [0, 1] (got {})",
+                            edge_fraction));
   if (!(covered_fraction > 0 && covered_fraction <= 1))
     throw Error(fmt::format("segmentation options: covered_fraction must be in (0, 1] (got {})",
                             covered_fraction));
@@ -89,8 +92,11 @@ void Segmenter::segment(const cv::Mat& bgr, cv::Mat& silhouette, cv::Mat& skin,
     s.components = c.components;
     s.kept = c.kept;
     s.silhouette_pixels = c.pixels;
+    if (options_.refine_edges)
+      s.silhouette_pixels -= background_.refine_edges(bgr, cleaner_.spans(), silhouette, removed_,
+                                                      options_.edge_fraction);
     if (options_.skin)
-      s.skin_pixels = skin_->classify(bgr, cleaner_.spans(), skin);
+      s.skin_pixels = skin_->classify(bgr, cleaner_.spans(), silhouette, skin);
     else
       skin.setTo(0);
     if (options_.adaptation_rate > 0) background_.adapt(bgr, silhouette, options_.adaptation_rate);

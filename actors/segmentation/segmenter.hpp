@@ -27,7 +27,11 @@ struct SegmentationOptions {
   // On a covered camera, write an all-foreground silhouette (the camera then
   // carves nothing away) instead of an empty one (which carves everything).
   bool covered_as_full = true;
-  bool skin = true;  // compute skin masks (false: skin is written all zero)
+  // Clear silhouette border pixels that are mostly background (mixed or
+  // JPEG-smeared), see BackgroundModel::refine_edges.
+  bool refine_edges = true;
+  double edge_fraction = 0.3;  // ratio in [0, 1]: least coverage of a border pixel kept
+  bool skin = true;            // compute skin masks (false: skin is written all zero)
   std::string
       skin_table;  // path of a skin table; empty = the shipped one (default_skin_table_path)
   double skin_threshold = -1.0;  // probability in [0, 1]; < 0 = the table's trained threshold
@@ -81,7 +85,8 @@ class Segmenter {
   BackgroundModel background_;
   RunCleaner cleaner_;
   std::shared_ptr<const SkinClassifier> skin_;
-  cv::Mat raw_;  // background test result, also the morphology scratch
+  cv::Mat raw_;                     // background test result, also the morphology scratch
+  std::vector<cv::Point> removed_;  // refine_edges scratch
 };
 
 // The masks of one frame set, one entry per camera.

@@ -182,9 +182,10 @@ SkinClassifier::SkinClassifier(const SkinTable& table, double threshold) {
 }
 
 int SkinClassifier::classify(const cv::Mat& bgr, const std::vector<RowSpan>& spans,
-                             cv::Mat& skin) const {
+                             const cv::Mat& inside, cv::Mat& skin) const {
   HULLCAP_CHECK(!lut_.empty(), "SkinClassifier::classify on an empty classifier");
-  HULLCAP_CHECK(bgr.type() == CV_8UC3 && skin.type() == CV_8UC1 && bgr.size() == skin.size(),
+  HULLCAP_CHECK(bgr.type() == CV_8UC3 && skin.type() == CV_8UC1 && bgr.size() == skin.size() &&
+                    inside.type() == CV_8UC1 && inside.size() == skin.size(),
                 "SkinClassifier::classify: bad buffers");
   skin.setTo(0);
   int count = 0;
@@ -192,8 +193,9 @@ int SkinClassifier::classify(const cv::Mat& bgr, const std::vector<RowSpan>& spa
   for (const RowSpan& s : spans) {
     const std::uint8_t* p = bgr.ptr<std::uint8_t>(s.y) + 3 * s.x0;
     std::uint8_t* o = skin.ptr<std::uint8_t>(s.y);
+    const std::uint8_t* in = inside.ptr<std::uint8_t>(s.y);
     for (int x = s.x0; x < s.x1; ++x, p += 3) {
-      const std::uint8_t v = lut[cell(p[0], p[1], p[2])];
+      const std::uint8_t v = lut[cell(p[0], p[1], p[2])] & (in[x] != 0 ? 255 : 0);
       o[x] = v;
       count += v & 1;
     }

@@ -54,9 +54,11 @@ class SkinClassifier {
   [[nodiscard]] bool is_skin(std::uint8_t b, std::uint8_t g, std::uint8_t r) const {
     return lut_[cell(b, g, r)] != 0;
   }
-  // skin = 255 where bgr is skin inside the spans, 0 elsewhere (the whole
-  // image is written; skin is not reallocated). Returns the skin pixel count.
-  int classify(const cv::Mat& bgr, const std::vector<RowSpan>& spans, cv::Mat& skin) const;
+  // skin = 255 where bgr is skin inside the spans and `inside` is non-zero,
+  // 0 elsewhere (the whole image is written; skin is not reallocated).
+  // Returns the skin pixel count.
+  int classify(const cv::Mat& bgr, const std::vector<RowSpan>& spans, const cv::Mat& inside,
+               cv::Mat& skin) const;
   [[nodiscard]] double threshold() const { return threshold_; }
   [[nodiscard]] bool empty() const { return lut_.empty(); }
 

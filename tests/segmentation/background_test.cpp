@@ -96,6 +96,32 @@ TEST(BackgroundModel, FastPathGivesTheSameMaskAsTheFullTest) {
     }
 }
 
+TEST(BackgroundModel, RefineEdgesClearsMostlyBackgroundBorderPixels) {
+  const cv::Vec3b bgc(100, 140, 180), person(170, 90, 40);
+  auto mix = [&](double a) {
+    cv::Vec3b c;
+    for (int k = 0; k < 3; ++k) c[k] = cv::saturate_cast<uchar>(a * person[k] + (1 - a) * bgc[k]);
+    return c;
+  };
+  const BackgroundModel m({solid(bgc)}, {});
+  cv::Mat frame = solid(bgc);
+  cv::rectangle(frame, {9, 9}, {40, 30}, mix(0.25), cv::FILLED);   // a faint 1-px ring...
+  cv::rectangle(frame, {10, 10}, {39, 29}, mix(0.7), cv::FILLED);  // ...a strong one...
+  cv::rectangle(frame, {11, 11}, {38, 28}, person, cv::FILLED);    // ...around the person
+  cv::Mat raw(frame.size(), CV_8UC1), sil(frame.size(), CV_8UC1);
+  ASSERT_EQ(m.classify(frame, raw), 32 * 22);
+  CleanupOptions co;
+  co.morphology_radius = 0;
+  RunCleaner cleaner(co);
+  cleaner.run(raw, sil);
+  std::vector<cv::Point> removed;
+  const int n = m.refine_edges(frame, cleaner.spans(), sil, removed, 0.5);
+  EXPECT_EQ(n, 2 * 32 + 2 * 20);  // exactly the faint ring
+  EXPECT_EQ(sil.at<std::uint8_t>(9, 9), 0);
+  EXPECT_EQ(sil.at<std::uint8_t>(10, 10), 255);
+  EXPECT_EQ(cv::countNonZero(sil), 30 * 20);
+}
+
 TEST(BackgroundModel, RejectsBadImages) {
   EXPECT_THROW(BackgroundModel({}, {}, "cam0"), Error);
   EXPECT_THROW(BackgroundModel({cv::Mat(4, 4, CV_8UC1, cv::Scalar(0))}, {}), Error);

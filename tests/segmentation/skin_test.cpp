@@ -91,9 +91,12 @@ TEST(SkinClassifier, ClassifiesOnlyInsideSpans) {
   const SkinClassifier c(t);
   cv::Mat bgr(10, 20, CV_8UC3, cv::Scalar(1, 2, 3));
   cv::Mat skin(10, 20, CV_8UC1, cv::Scalar(9));
-  const int n = c.classify(bgr, {{2, 3, 8}, {5, 0, 20}}, skin);
-  EXPECT_EQ(n, 25);
-  EXPECT_EQ(cv::countNonZero(skin), 25);
+  cv::Mat inside(10, 20, CV_8UC1, cv::Scalar(255));
+  inside.at<std::uint8_t>(5, 7) = 0;  // cleared after the spans were made
+  const int n = c.classify(bgr, {{2, 3, 8}, {5, 0, 20}}, inside, skin);
+  EXPECT_EQ(n, 24);
+  EXPECT_EQ(cv::countNonZero(skin), 24);
+  EXPECT_EQ(skin.at<std::uint8_t>(5, 7), 0);
   EXPECT_EQ(skin.at<std::uint8_t>(2, 3), 255);
   EXPECT_EQ(skin.at<std::uint8_t>(2, 8), 0);
   EXPECT_EQ(skin.at<std::uint8_t>(0, 0), 0);

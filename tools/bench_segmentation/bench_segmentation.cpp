@@ -106,7 +106,7 @@ void BM_StageSkin(benchmark::State& state) {
   RunCleaner c;
   c.run(raw, sil);
   const auto lut = load_skin_classifier({});
-  for (auto _ : state) benchmark::DoNotOptimize(lut->classify(s.frames[0], c.spans(), skin));
+  for (auto _ : state) benchmark::DoNotOptimize(lut->classify(s.frames[0], c.spans(), sil, skin));
   state.SetItemsProcessed(state.iterations() * s.pixels());
 }
 BENCHMARK(BM_StageSkin)->Unit(benchmark::kMicrosecond);

@@ -35,6 +35,7 @@ struct BenchSegmentArgs {
   double baseline_threshold = 30;
   SegmentationOptions options;
   bool no_fill_holes = false;
+  bool no_refine_edges = false;
   std::string dump;  // folder: write frame 0's masks and an error overlay per camera
 };
 
@@ -116,7 +117,7 @@ Input take_input(const std::string& dir, int cameras, int frames, bool masks) {
 }
 
 struct Counts {
-  double inter = 0, uni = 0, skin_tp = 0, skin_fp = 0, skin_fn = 0;
+  double inter = 0, uni = 0, truth = 0, skin_tp = 0, skin_fp = 0, skin_fn = 0;
   int empty = 0, covered = 0;
 };
 
@@ -153,6 +154,7 @@ void run_accuracy(MaskSetSegmenter& seg, const Input& in, const std::vector<std:
       Counts& k = counts[c];
       k.inter += cv::countNonZero(out.silhouettes[c] & ts);
       k.uni += cv::countNonZero(out.silhouettes[c] | ts);
+      k.truth += cv::countNonZero(ts);
       k.skin_tp += cv::countNonZero(out.skins[c] & tk);
       k.skin_fp += cv::countNonZero(out.skins[c] & ~tk);
       k.skin_fn += cv::countNonZero(~out.skins[c] & tk);
@@ -160,15 +162,17 @@ void run_accuracy(MaskSetSegmenter& seg, const Input& in, const std::vector<std:
       k.covered += out.stats[c].covered ? 1 : 0;
     }
   }
-  std::printf("%-8s %8s %10s %10s %6s %8s\n", "camera", "IoU", "skin_prec", "skin_rec", "empty",
-              "covered");
+  std::printf("%-8s %8s %8s %8s %10s %10s %6s %8s\n", "camera", "IoU", "missed", "extra",
+              "skin_prec", "skin_rec", "empty", "covered");
   Counts all;
   double iou_min = 1;
   for (std::size_t c = 0; c < n; ++c) {
     const Counts& k = counts[c];
     const double iou = k.uni > 0 ? k.inter / k.uni : 1.0;
     iou_min = std::min(iou_min, iou);
-    std::printf("%-8s %8.4f %10.4f %10.4f %6d %8d\n", names[c].c_str(), iou,
+    std::printf("%-8s %8.4f %8.4f %8.4f %10.4f %10.4f %6d %8d\n", names[c].c_str(), iou,
+                k.truth > 0 ? (k.truth - k.inter) / k.truth : 0.0,
+                k.truth > 0 ? (k.uni - k.truth) / k.truth : 0.0,
                 k.skin_tp + k.skin_fp > 0 ? k.skin_tp / (k.skin_tp + k.skin_fp) : 1.0,
                 k.skin_tp + k.skin_fn > 0 ? k.skin_tp / (k.skin_tp + k.skin_fn) : 1.0, k.empty,
                 k.covered);
@@ -195,6 +199,7 @@ int run(const BenchSegmentArgs& a) {
   if (a.seconds <= 0) throw Error("--seconds must be > 0");
   SegmentationOptions options = a.options;
   options.cleanup.fill_holes = !a.no_fill_holes;
+  options.refine_edges = !a.no_refine_edges;
   options.check();
   Input in = a.take.empty()
                  ? synthetic_input(a.cameras > 0 ? a.cameras : 4, size)
@@ -271,7 +276,8 @@ int run(const BenchSegmentArgs& a) {
     const auto skin = options.skin ? load_skin_classifier(options) : nullptr;
     cv::Mat raw(fs, CV_8UC1), work(fs, CV_8UC1), sil(fs, CV_8UC1), sk(fs, CV_8UC1);
     RunCleaner cleaner(options.cleanup);
-    std::int64_t t_cls = 0, t_cln = 0, t_skin = 0;
+    std::vector<cv::Point> removed;
+    std::int64_t t_cls = 0, t_cln = 0, t_ref = 0, t_skin = 0;
     const int reps = 50;
     for (int r = 0; r < reps; ++r) {
       const cv::Mat& f = in.frames[static_cast<std::size_t>(r) % in.frames.size()][0];
@@ -280,15 +286,20 @@ int run(const BenchSegmentArgs& a) {
       std::int64_t t1 = cpu_ns(CLOCK_THREAD_CPUTIME_ID);
       cleaner.run(raw, sil);
       std::int64_t t2 = cpu_ns(CLOCK_THREAD_CPUTIME_ID);
-      if (skin) skin->classify(f, cleaner.spans(), sk);
+      if (options.refine_edges)
+        s0.background().refine_edges(f, cleaner.spans(), sil, removed, options.edge_fraction);
       std::int64_t t3 = cpu_ns(CLOCK_THREAD_CPUTIME_ID);
+      if (skin) skin->classify(f, cleaner.spans(), sil, sk);
+      std::int64_t t4 = cpu_ns(CLOCK_THREAD_CPUTIME_ID);
       t_cls += t1 - t0;
       t_cln += t2 - t1;
-      t_skin += t3 - t2;
+      t_ref += t3 - t2;
+      t_skin += t4 - t3;
     }
     std::printf(
-        "stages per camera (1 thread, CPU): classify %.0f us, clean-up %.0f us, skin %.0f us\n",
-        t_cls / 1e3 / reps, t_cln / 1e3 / reps, t_skin / 1e3 / reps);
+        "stages per camera (1 thread, CPU): classify %.0f us, clean-up %.0f us, edges %.0f us, "
+        "skin %.0f us\n",
+        t_cls / 1e3 / reps, t_cln / 1e3 / reps, t_ref / 1e3 / reps, t_skin / 1e3 / reps);
   }
   std::printf("megapixels_per_s=%.1f\n", mp_per_set / (ms_ours / 1e3));
   return 0;
@@ -326,6 +337,11 @@ HULLCAP_COMMAND(
       app.add_option("--min-component", o.cleanup.min_component_fraction,
                      "least component area, fraction of the largest");
       app.add_flag("--no-fill-holes", a->no_fill_holes, "keep holes in the silhouette");
+      app.add_option("--edge-spread", o.background.edge_spread,
+                     "fraction of the local background contrast added to the spread");
+      app.add_flag("--no-refine-edges", a->no_refine_edges, "keep mixed border pixels");
+      app.add_option("--edge-fraction", o.edge_fraction,
+                     "least coverage (0..1) of a silhouette border pixel kept");
       app.add_option("--skin-table", o.skin_table, "skin table file (default: shipped)");
       app.add_option("--skin-threshold", o.skin_threshold,
                      "skin probability threshold (default: the table's)");
