@@ -2,7 +2,19 @@
 
 #include "runtime/core/error.hpp"
 
+#include <tbb/parallel_for.h>
+#include <opencv2/imgcodecs.hpp>
+
 namespace hullcap {
+
+void StudioOptions::check() const {
+  render.check();
+  volume.check();
+  if (jpeg_quality < 0 || jpeg_quality > 100) {
+    throw Error(
+        fmt::format("studio: jpeg_quality must be in 0..100 (0 = off), got {}", jpeg_quality));
+  }
+}
 
 StudioSource::StudioSource(std::vector<BodyPose> frames, double fps, Rig rig, StudioOptions options)
     : frames_(std::move(frames)),
@@ -39,6 +51,16 @@ void StudioSource::render(int frame, std::span<cv::Mat> images, std::span<cv::Ma
     targets[i].skin = skins.empty() ? nullptr : &skins[i];
   }
   renderer_.render_all(scene, static_cast<std::uint64_t>(frame), targets);
+  if (options_.jpeg_quality > 0) {
+    tbb::parallel_for(0, n, [&](int c) {
+      cv::Mat& img = images[static_cast<std::size_t>(c)];
+      std::vector<unsigned char> bytes;
+      cv::imencode(".jpg", img, bytes, {cv::IMWRITE_JPEG_QUALITY, options_.jpeg_quality});
+      // Decodes into the caller's buffer (same size and type): no reallocation.
+      cv::Mat decoded = cv::imdecode(bytes, cv::IMREAD_COLOR, &img);
+      if (decoded.data != img.data) decoded.copyTo(img);
+    });
+  }
 }
 
 void StudioSource::render_background(int camera, cv::Mat& bgr, int frame) const {

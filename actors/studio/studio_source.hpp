@@ -19,11 +19,11 @@ namespace hullcap {
 struct StudioOptions {
   RenderOptions render;                           // noise, seed, shadows, appearance
   GridSpec volume = GridSpec::default_volume(8);  // truth's in_volume: all joints inside this box
+  // JPEG quality (1..100) of an in-memory encode / decode round trip applied
+  // to each image, so a live pipeline sees MJPEG webcam artefacts; 0 = off.
+  int jpeg_quality = 0;
 
-  void check() const {
-    render.check();
-    volume.check();
-  }
+  void check() const;  // throws hullcap::Error naming the bad field
 };
 
 class StudioSource {

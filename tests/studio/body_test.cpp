@@ -4,8 +4,8 @@
 
 #include "runtime/core/error.hpp"
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include <random>
 

@@ -5,6 +5,8 @@
 #include "actors/studio/rig.hpp"
 #include "actors/studio/studio_source.hpp"
 
+#include "runtime/core/error.hpp"
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -271,6 +273,25 @@ TEST(StudioSource, RendersIntoGivenBuffersAndGivesTheTruth) {
   cv::Mat bg;
   source.render_background(0, bg);
   EXPECT_EQ(bg.size(), cv::Size(320, 240));
+}
+
+TEST(StudioSource, JpegRoundTripAddsMildArtefactsInPlace) {
+  StudioOptions opt;
+  opt.render.noise = 0;
+  const StudioSource clean({standing_pose()}, 30.0, test_rig(3), opt);
+  opt.jpeg_quality = 90;
+  const StudioSource mjpeg({standing_pose()}, 30.0, test_rig(3), opt);
+  std::vector<cv::Mat> a(3), b(3);
+  for (auto& m : b) m.create(240, 320, CV_8UC3);
+  const unsigned char* before = b[0].data;
+  clean.render(0, a);
+  mjpeg.render(0, b);
+  EXPECT_EQ(b[0].data, before);
+  const double mean_abs = cv::norm(a[0], b[0], cv::NORM_L1) / static_cast<double>(a[0].total() * 3);
+  EXPECT_GT(mean_abs, 0.1);
+  EXPECT_LT(mean_abs, 4.0);
+  opt.jpeg_quality = 101;
+  EXPECT_THROW(opt.check(), Error);
 }
 
 }  // namespace
