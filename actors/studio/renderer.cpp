@@ -73,7 +73,9 @@ Vector3f floor_colour(double x, double y) {
 
 // u: horizontal coordinate along the wall, z: height; wall in 0..3.
 Vector3f wall_colour(int wall, double u, double z) {
-  static const Vector3f kWall[4] = {rgb(118, 140, 124), rgb(122, 128, 152), rgb(150, 148, 122),
+  // Wall colours keep G >= R so that no wall reads as skin to a classifier
+  // trained on real skin (a beige wall would).
+  static const Vector3f kWall[4] = {rgb(118, 140, 124), rgb(122, 128, 152), rgb(126, 140, 118),
                                     rgb(140, 140, 142)};
   static const Vector3f kPoster[5] = {rgb(180, 40, 40), rgb(230, 200, 40), rgb(40, 150, 70),
                                       rgb(40, 160, 190), rgb(120, 60, 150)};
