@@ -1,0 +1,211 @@
+#include "pipelines/capture/capture.hpp"
+
+#include <spdlog/spdlog.h>
+
+namespace hullcap {
+
+void CaptureOptions::check() const {
+  segmentation.check();
+  carving.check();
+  visibility.check();
+  tracking.check();
+  if (parallel_frames < 1 || parallel_frames > 64) {
+    throw Error(fmt::format("capture: parallel_frames must be in 1..64, got {}", parallel_frames));
+  }
+}
+
+DedicatedThread::DedicatedThread() {
+  thread_ = std::thread([this] {
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      cv_.wait(lock, [this] { return quit_ || !jobs_.empty(); });
+      if (jobs_.empty()) return;
+      auto job = std::move(jobs_.front());
+      jobs_.pop_front();
+      lock.unlock();
+      job();
+      lock.lock();
+    }
+  });
+}
+
+DedicatedThread::~DedicatedThread() {
+  {
+    std::lock_guard lock(mutex_);
+    quit_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void DedicatedThread::run(const std::function<void()>& fn) {
+  std::mutex done_mutex;
+  std::condition_variable done_cv;
+  bool done = false;
+  std::exception_ptr error;
+  {
+    std::lock_guard lock(mutex_);
+    jobs_.emplace_back([&] {
+      try {
+        fn();
+      } catch (...) {
+        error = std::current_exception();
+      }
+      std::lock_guard l(done_mutex);
+      done = true;
+      done_cv.notify_all();
+    });
+  }
+  cv_.notify_all();
+  std::unique_lock l(done_mutex);
+  done_cv.wait(l, [&] { return done; });
+  if (error) std::rethrow_exception(error);
+}
+
+CaptureChain::CaptureChain(const CaptureOptions& options, const Rig& rig,
+                           const std::vector<std::vector<cv::Mat>>& backgrounds)
+    : options_(options), rig_(rig), tracker_(options.tracking) {
+  options_.check();
+  if (static_cast<int>(backgrounds.size()) != rig.size()) {
+    throw Error(fmt::format("capture: {} cameras in the rig but {} background sets", rig.size(),
+                            backgrounds.size()));
+  }
+  if (rig.size() > FrameSet::kMaxCameras) {
+    throw Error(fmt::format("capture: at most {} cameras, the rig has {}", FrameSet::kMaxCameras,
+                            rig.size()));
+  }
+  const int n = options_.parallel_frames;
+  // Segmentation loads the skin table once and shares it read-only.
+  for (int i = 0; i < n; ++i) {
+    segmenters_.add(std::make_unique<MaskSetSegmenter>(options_.segmentation, backgrounds, &rig_));
+  }
+
+  CarveOptions carve = options_.carving;
+  if (carve.backend == CarveBackend::kEgl) {
+    auto created = std::make_shared<Expected<std::unique_ptr<Carver>>>(
+        Expected<std::unique_ptr<Carver>>::failure(""));
+    gl_thread_ = std::make_unique<DedicatedThread>();
+    gl_thread_->run([&] { *created = Carver::create(carve); });
+    if (created->ok()) {
+      carver_name_ = created->value()->name();
+      carvers_.add(std::move(created->value()));
+      carve_on_gl_ = true;
+    } else {
+      spdlog::warn("EGL carver unavailable ({}); using the CPU carver", created->error());
+      carve.backend = CarveBackend::kCpu;
+    }
+  }
+  if (!carve_on_gl_) {
+    for (int i = 0; i < n; ++i) {
+      auto c = Carver::create(carve);
+      if (!c.ok()) throw Error(fmt::format("capture: carver: {}", c.error()));
+      carver_name_ = c.value()->name();
+      carvers_.add(std::move(c.value()));
+    }
+  }
+
+  VisibilityOptions vis = options_.visibility;
+  if (vis.backend == VisibilityBackend::kEgl) {
+    if (!gl_thread_) gl_thread_ = std::make_unique<DedicatedThread>();
+    Expected<std::unique_ptr<Visibility>> created =
+        Expected<std::unique_ptr<Visibility>>::failure("");
+    gl_thread_->run([&] { created = Visibility::create(vis); });
+    if (created.ok()) {
+      visibility_name_ = created.value()->name();
+      visibilities_.add(std::move(created.value()));
+      visibility_on_gl_ = true;
+    } else {
+      spdlog::warn("EGL visibility unavailable ({}); using the CPU", created.error());
+      vis.backend = VisibilityBackend::kCpu;
+    }
+  }
+  if (!visibility_on_gl_) {
+    for (int i = 0; i < n; ++i) {
+      auto v = Visibility::create(vis);
+      if (!v.ok()) throw Error(fmt::format("capture: visibility: {}", v.error()));
+      visibility_name_ = v.value()->name();
+      visibilities_.add(std::move(v.value()));
+    }
+  }
+}
+
+CaptureChain::~CaptureChain() = default;
+
+MaskFrame CaptureChain::segment(const CameraFrames& in) {
+  if (in.count != rig_.size()) {
+    throw Error(fmt::format("frame {}: {} images for a rig of {} cameras", in.frame, in.count,
+                            rig_.size()));
+  }
+  return segmenters_.with([&](MaskSetSegmenter& s) {
+    std::vector<cv::Mat> frames(in.images.begin(), in.images.begin() + in.count);
+    MaskSet masks;
+    s.segment(frames, masks);
+    MaskFrame out;
+    out.frame = in.frame;
+    out.t = in.t;
+    out.empty_cameras = masks.empty_count();
+    out.covered_cameras = masks.covered_count();
+    out.silhouettes = std::move(masks.silhouettes);
+    out.skins = std::move(masks.skins);
+    return out;
+  });
+}
+
+HullFrame CaptureChain::carve(const MaskFrame& in) {
+  HullFrame out;
+  out.frame = in.frame;
+  out.t = in.t;
+  out.skins = in.skins;
+  out.empty_cameras = in.empty_cameras;
+  carvers_.with([&](Carver& c) {
+    if (carve_on_gl_) {
+      gl_thread_->run([&] { c.carve(rig_, in.silhouettes, out.hull); });
+    } else {
+      c.carve(rig_, in.silhouettes, out.hull);
+    }
+    return 0;
+  });
+  return out;
+}
+
+SetsFrame CaptureChain::visibility(const HullFrame& in) {
+  SetsFrame out;
+  out.frame = in.frame;
+  out.t = in.t;
+  visibilities_.with([&](Visibility& v) {
+    if (visibility_on_gl_) {
+      gl_thread_->run([&] { v.compute(rig_, in.hull, in.skins, out.sets); });
+    } else {
+      v.compute(rig_, in.hull, in.skins, out.sets);
+    }
+    return 0;
+  });
+  return out;
+}
+
+PoseFrame CaptureChain::track(const SetsFrame& in) {
+  TrackerInput input;
+  input.grid = in.sets.grid;
+  input.hull = &in.sets.hull;
+  input.visible = in.sets.visible;
+  input.skin = in.sets.skin;
+  input.frame = in.frame;
+  PoseFrame out;
+  out.t = in.t;
+  out.pose = tracker_.update(input);
+  out.hull_voxels = static_cast<int>(in.sets.hull.count());
+  out.skin_voxels = static_cast<int>(in.sets.skin.size());
+  return out;
+}
+
+flow::Stage<PoseFrame> CaptureChain::wire(flow::Stage<CameraFrames>& frames) {
+  const int n = options_.parallel_frames;
+  auto masks = frames.parallel("segment", n, [this](const CameraFrames& f) { return segment(f); });
+  auto hulls = masks.parallel("carve", carve_on_gl_ ? 1 : n,
+                              [this](const MaskFrame& m) { return carve(m); });
+  auto sets = hulls.parallel("visibility", visibility_on_gl_ ? 1 : n,
+                             [this](const HullFrame& h) { return visibility(h); });
+  return sets.serial("track", [this](const SetsFrame& s) { return track(s); });
+}
+
+}  // namespace hullcap

@@ -1,0 +1,148 @@
+// `hullcap run`: the main job. Replays a take (by default the built-in studio
+// take, rendered on first use) through segmentation, carving, visibility and
+// tracking, and writes poses.jsonl, trace.json and summary.json.
+#include "pipelines/live/live.hpp"
+#include "pipelines/offline/offline.hpp"
+#include "runtime/core/error.hpp"
+#include "tools/hullcap/builtin_studio.hpp"
+#include "tools/hullcap/command.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <unistd.h>
+#include <cstdio>
+#include <memory>
+
+namespace hullcap::cli {
+namespace {
+
+struct RunArgs {
+  std::string take;
+  std::string out = "out";
+  int grid = 128;
+  std::string backend = "cpu";
+  std::string visibility = "cpu";
+  bool live = false;
+  bool stream = false;
+  int parallel = 2;
+  int in_flight = 4;
+  int frames = -1;
+  bool progress = true;
+  bool filter = false;
+};
+
+void progress_bar(int done, int total) {
+  if (total <= 0) return;
+  const int width = 40;
+  const int filled = static_cast<int>(static_cast<double>(done) / total * width);
+  std::fprintf(stderr, "\r[%.*s%*s] %d/%d", filled, "########################################",
+               width - filled, "", done, total);
+  if (done == total) std::fputc('\n', stderr);
+  std::fflush(stderr);
+}
+
+int run_live_studio(const RunArgs& a, const CaptureOptions& capture, bool bar) {
+  if (!a.take.empty()) {
+    throw Error(
+        "--live runs the studio camera source; a recorded --take is replayed without --live");
+  }
+  const BuiltinStudio studio = make_builtin_studio(a.frames);
+  LiveOptions opt;
+  opt.out = a.out;
+  opt.capture = capture;
+  opt.max_in_flight = a.in_flight;
+  if (bar) opt.progress = progress_bar;
+  spdlog::info("live: {} at {} fps -> {}", studio.name, studio.source->fps(), a.out);
+  const LiveResult r = run_live(*studio.source, opt);
+  for (const auto& s : r.summary.stages) {
+    std::printf("stage %-10s p50_ms=%.3f p99_ms=%.3f\n", s.name.c_str(), s.p50_ms, s.p99_ms);
+  }
+  std::printf("delivered=%d posed=%d drops=%d pool_misses=%d late=%d\n", r.delivered, r.posed,
+              r.source_drops, r.pool_misses, r.late_frames);
+  const double fps = r.seconds > 0 ? r.posed / r.seconds : 0.0;
+  if (r.eval) {
+    std::printf("frames=%d fps=%.1f p99_ms=%.2f mpjpe_mm=%.1f\n", r.posed, fps,
+                r.summary.end_to_end.p99_ms, r.eval->mpjpe_mm);
+  } else {
+    std::printf("frames=%d fps=%.1f p99_ms=%.2f\n", r.posed, fps, r.summary.end_to_end.p99_ms);
+  }
+  return 0;
+}
+
+HULLCAP_COMMAND(
+    "run", "capture poses from a take (default: the built-in studio take)",
+    [](CLI::App& app) -> Runner {
+      auto a = std::make_shared<RunArgs>();
+      app.add_option("--take", a->take, "take folder (default: the built-in studio take)");
+      app.add_option("--out", a->out, "output folder")->capture_default_str();
+      app.add_option("--grid", a->grid, "voxels per axis over the 2 x 2 x 2.2 m volume")
+          ->check(CLI::Range(8, 512))
+          ->capture_default_str();
+      app.add_option("--backend", a->backend, "carving backend: cpu, egl or gold")
+          ->check(CLI::IsMember({"cpu", "egl", "gold"}))
+          ->capture_default_str();
+      app.add_option("--visibility", a->visibility, "visibility backend: cpu or egl")
+          ->check(CLI::IsMember({"cpu", "egl"}))
+          ->capture_default_str();
+      app.add_flag("--live", a->live,
+                   "run the studio as a live camera source in real time (live policy)");
+      app.add_flag("--stream", a->stream, "decode frames while running, not into memory first");
+      app.add_option("--parallel", a->parallel, "frames in each parallel stage at once")
+          ->check(CLI::Range(1, 16))
+          ->capture_default_str();
+      app.add_option("--in-flight", a->in_flight, "frame sets in the pipeline at once")
+          ->check(CLI::Range(1, 64))
+          ->capture_default_str();
+      app.add_option("--frames", a->frames, "frames to process (default: all)");
+      app.add_flag("--filter", a->filter, "One-Euro smoothing of the output joints");
+      app.add_flag("!--no-progress", a->progress, "no progress bar");
+      return [a] {
+        CaptureOptions capture;
+        capture.carving.grid = GridSpec::default_volume(a->grid);
+        capture.carving.backend = parse_carve_backend(a->backend);
+        capture.visibility.backend = parse_visibility_backend(a->visibility);
+        capture.parallel_frames = a->parallel;
+        capture.tracking.filter = a->filter;
+        const bool bar = a->progress && isatty(STDERR_FILENO) != 0;
+        if (a->live) return run_live_studio(*a, capture, bar);
+
+        OfflineOptions opt;
+        opt.out = a->out;
+        opt.stream = a->stream;
+        opt.max_in_flight = a->in_flight;
+        opt.frames = a->frames;
+        opt.capture = capture;
+        if (bar) opt.progress = progress_bar;
+        BuiltinStudio studio;
+        ReplayInput input;
+        if (a->take.empty()) {
+          studio = make_builtin_studio(a->frames);
+          input = replay_from_studio(*studio.source, studio.name);
+          spdlog::info("built-in studio take ({}), rendered into memory", studio.name);
+        } else {
+          input = replay_from_take(a->take);
+        }
+        spdlog::info("{} -> {}", input.name, opt.out.string());
+        const OfflineResult r = run_offline(input, opt);
+        std::printf("carver=%s visibility=%s decode_s=%.2f\n", r.carver.c_str(),
+                    r.visibility.c_str(), r.decode_s);
+        std::printf("states: tracking=%d init=%d lost=%d failed=%d\n", r.tracking_frames,
+                    r.init_frames, r.lost_frames, r.failed_frames);
+        for (const auto& s : r.summary.stages) {
+          std::printf("stage %-10s p50_ms=%.3f p99_ms=%.3f\n", s.name.c_str(), s.p50_ms, s.p99_ms);
+        }
+        if (r.eval) {
+          std::printf("mpjpe_mm=%.1f pck100=%.4f (hullcap eval for the per-joint table)\n",
+                      r.eval->mpjpe_mm, r.eval->pck100);
+          std::printf("frames=%d fps=%.1f p99_ms=%.2f mpjpe_mm=%.1f\n", r.frames, r.fps,
+                      r.summary.end_to_end.p99_ms, r.eval->mpjpe_mm);
+        } else {
+          std::printf("frames=%d fps=%.1f p99_ms=%.2f\n", r.frames, r.fps,
+                      r.summary.end_to_end.p99_ms);
+        }
+        return 0;
+      };
+    });
+
+}  // namespace
+}  // namespace hullcap::cli

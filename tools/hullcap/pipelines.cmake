@@ -1,0 +1,2 @@
+target_sources(hullcap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/hullcap/builtin_studio.cpp)
+target_link_libraries(hullcap PRIVATE hullcap_pipeline_offline hullcap_pipeline_live hullcap_studio hullcap_motion)
