@@ -135,6 +135,9 @@ void Pipeline::wait() {
       const std::uint64_t before = c.completed.load(std::memory_order_acquire);
       c.source->pump();
       c.graph.wait_for_all();
+      // Pumping once more also acquires whatever the last pump on a worker
+      // thread wrote (the ring's consumer side, drop events).
+      c.source->pump();
       if (c.source->idle() && c.in_flight.load(std::memory_order_acquire) == 0) break;
       HULLCAP_CHECK(c.completed.load(std::memory_order_acquire) != before ||
                         c.in_flight.load(std::memory_order_acquire) == 0,

@@ -381,6 +381,8 @@ class Stage {
     auto body = [core, index, fn = std::move(fn)](
                     const detail::Envelope<T>& in) mutable -> tbb::flow::continue_msg {
       detail::tsan_acquire(&in);
+      // Successive calls of a serial body are ordered inside libtbb; tell TSan.
+      detail::tsan_acquire(&fn);
       detail::FrameContext* ctx = in.ctx;
       TraceRecord& tr = ctx->trace;
       Span& span = tr.spans[static_cast<std::size_t>(index)];
@@ -406,6 +408,7 @@ class Stage {
       // Payload buffers go back to their pools before the slot is reused.
       in.value.reset();
       span.end_ns = monotonic_ns();
+      detail::tsan_release(&fn);
       core->finish(ctx, index);
       return {};
     };
@@ -434,11 +437,14 @@ class Stage {
     continued_ = true;
     const int index = core_->add_stage(std::move(name));
     detail::PipelineCore* core = core_;
-    auto body = [core, index, fn = std::move(fn)](
+    auto body = [core, index, serial, fn = std::move(fn)](
                     const detail::Envelope<T>& in) mutable -> detail::Envelope<Out> {
       detail::tsan_acquire(&in);
       detail::FrameContext* ctx = in.ctx;
       if (ctx->trace.failed || !in.value) return detail::Envelope<Out>(ctx);
+      // A serial body's calls are ordered inside libtbb; tell TSan. (Not for
+      // a parallel body: that would hide races between its calls.)
+      if (serial) detail::tsan_acquire(&fn);
       Span& span = ctx->trace.spans[static_cast<std::size_t>(index)];
       span.thread = trace_thread_id();
       span.begin_ns = monotonic_ns();
@@ -453,6 +459,7 @@ class Stage {
       // The input is not needed any more: free its buffers early.
       in.value.reset();
       span.end_ns = monotonic_ns();
+      if (serial) detail::tsan_release(&fn);
       return out ? detail::Envelope<Out>(ctx, std::move(*out)) : detail::Envelope<Out>(ctx);
     };
     using Node = tbb::flow::function_node<detail::Envelope<T>, detail::Envelope<Out>>;
