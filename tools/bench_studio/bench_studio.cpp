@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <ctime>
 #include <map>
 #include <memory>
 #include <tuple>
@@ -19,6 +20,21 @@
 
 namespace hullcap {
 namespace {
+
+// CPU seconds of the whole process (all threads): on a machine shared with
+// other work, CPU time per frame set says what the code costs whatever the
+// wall clock does.
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void set_counters(benchmark::State& state, double cpu_s) {
+  const auto n = static_cast<double>(state.iterations());
+  state.counters["frame_sets_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.counters["cpu_ms_per_frame_set"] = 1e3 * cpu_s / n;
+}
 
 struct Studio {
   std::unique_ptr<Renderer> renderer;
@@ -63,14 +79,14 @@ void render_frames(benchmark::State& state, bool masks) {
     for (auto& t : targets) t.silhouette = t.skin = nullptr;
   }
   std::uint64_t frame = 0;
+  const double cpu0 = process_cpu_s();
   for (auto _ : state) {
     const Scene scene = s.renderer->prepare(s.poses[frame % s.poses.size()]);
     s.renderer->render_all(scene, frame, targets);
     benchmark::DoNotOptimize(s.images[0].data);
     ++frame;
   }
-  state.counters["frame_sets_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  set_counters(state, process_cpu_s() - cpu0);
 }
 
 void BM_Render(benchmark::State& state) { render_frames(state, false); }
@@ -108,6 +124,7 @@ void BM_EncodeJpegOpenCV(benchmark::State& state) {
   const int quality = static_cast<int>(state.range(0));
   std::vector<std::vector<unsigned char>> bytes(images.size());
   std::size_t total = 0;
+  const double cpu0 = process_cpu_s();
   for (auto _ : state) {
     tbb::parallel_for(std::size_t{0}, images.size(), [&](std::size_t c) {
       cv::imencode(".jpg", images[c], bytes[c], {cv::IMWRITE_JPEG_QUALITY, quality});
@@ -115,8 +132,7 @@ void BM_EncodeJpegOpenCV(benchmark::State& state) {
     total = 0;
     for (const auto& b : bytes) total += b.size();
   }
-  state.counters["frame_sets_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  set_counters(state, process_cpu_s() - cpu0);
   state.counters["kB_per_frame_set"] = static_cast<double>(total) / 1024.0;
 }
 BENCHMARK(BM_EncodeJpegOpenCV)->Arg(90)->Arg(95)->UseRealTime()->Unit(benchmark::kMillisecond);
@@ -124,13 +140,13 @@ BENCHMARK(BM_EncodeJpegOpenCV)->Arg(90)->Arg(95)->UseRealTime()->Unit(benchmark:
 void BM_EncodePngOpenCV(benchmark::State& state) {
   const auto& images = frame_set();
   std::vector<std::vector<unsigned char>> bytes(images.size());
+  const double cpu0 = process_cpu_s();
   for (auto _ : state) {
     tbb::parallel_for(std::size_t{0}, images.size(), [&](std::size_t c) {
       cv::imencode(".png", images[c], bytes[c], {cv::IMWRITE_PNG_COMPRESSION, 1});
     });
   }
-  state.counters["frame_sets_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  set_counters(state, process_cpu_s() - cpu0);
 }
 BENCHMARK(BM_EncodePngOpenCV)->UseRealTime()->Unit(benchmark::kMillisecond);
 
@@ -145,6 +161,7 @@ void BM_EncodeJpegTurbo(benchmark::State& state) {
   std::vector<Handle> handles(images.size());
   std::vector<unsigned char*> buffers(images.size(), nullptr);
   std::vector<unsigned long> sizes(images.size(), 0);
+  const double cpu0 = process_cpu_s();
   for (auto _ : state) {
     tbb::parallel_for(std::size_t{0}, images.size(), [&](std::size_t c) {
       const cv::Mat& m = images[c];
@@ -157,8 +174,7 @@ void BM_EncodeJpegTurbo(benchmark::State& state) {
     total += sizes[c];
     tjFree(buffers[c]);
   }
-  state.counters["frame_sets_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  set_counters(state, process_cpu_s() - cpu0);
   state.counters["kB_per_frame_set"] = static_cast<double>(total) / 1024.0;
 }
 BENCHMARK(BM_EncodeJpegTurbo)->Arg(90)->Arg(95)->UseRealTime()->Unit(benchmark::kMillisecond);
