@@ -8,14 +8,8 @@ function(hullcap_add_test name)
   target_compile_definitions(${name} PRIVATE
     HULLCAP_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     HULLCAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
-  # Targets listed in tests/sanitize.txt also run under TSan and ASan+UBSan (tools/test.sh).
-  file(STRINGS ${PROJECT_SOURCE_DIR}/tests/sanitize.txt _sanitized)
-  if(name IN_LIST _sanitized)
-    list(APPEND T_LABELS sanitize)
-    # gtest_discover_tests splits a second label off as a property name, so the
-    # label is also set on the area's directory, where ctest does apply it.
-    set_property(DIRECTORY APPEND PROPERTY LABELS sanitize)
-  endif()
+  # Targets listed in tests/sanitize.txt also run under ASan+UBSan, those in
+  # tests/tsan.txt under ThreadSanitizer (tools/test.sh runs their executables).
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 

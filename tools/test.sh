@@ -14,20 +14,28 @@ ctest --test-dir "$here/build" --output-on-failure -j"$jobs" --timeout 600
 
 [[ $quick -eq 1 ]] && exit 0
 
-# Sanitizer builds: only the targets labelled 'sanitize' (runtime, concurrency,
-# parsers) are built and run, to keep CI within its time budget.
-for san in thread address; do
-  dir="$here/build-$san"
-  "$here/tools/setup.sh" --build-dir "$dir" --type RelWithDebInfo --sanitize "$san" --no-build
+# Sanitizer builds: only the targets listed in tests/tsan.txt (concurrency)
+# and tests/sanitize.txt (runtime, parsers, memory) are built and run, to keep
+# CI within its time budget.
+run_sanitized() {  # <thread|address> <list file>
+  local san="$1" list="$2" dir="$here/build-$1"
+  local targets
+  targets=$(grep -v '^[[:space:]]*\(#\|$\)' "$list" | tr '\n' ' ')
+  [[ -n "$targets" ]] || return 0
   cmake -S "$here" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHULLCAP_SANITIZE="$san" \
     -DHULLCAP_BUILD_BENCHMARKS=OFF -DHULLCAP_WITH_EGL=OFF >/dev/null
-  targets=$(cmake --build "$dir" --target help | sed -n 's/^\(test_[a-z_]*\): .*/\1/p' | grep -E "$(cat "$here/tests/sanitize.txt" | paste -sd'|')" || true)
-  if [[ -n "$targets" ]]; then
-    # shellcheck disable=SC2086
-    cmake --build "$dir" -j"$jobs" --target $targets
+  # shellcheck disable=SC2086
+  cmake --build "$dir" -j"$jobs" --target $targets
+  local t exe
+  for t in $targets; do
+    exe=$(find "$dir/tests" -type f -name "$t" -perm -u+x | head -n 1)
+    [[ -n "$exe" ]] || { echo "test.sh: $t was not built under $san" >&2; exit 1; }
+    echo "== $san: $t"
     TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
     ASAN_OPTIONS="detect_leaks=1:abort_on_error=1" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
-      ctest --test-dir "$dir" --output-on-failure -j"$jobs" --timeout 900 -L sanitize
-  fi
-done
+      "$exe" --gtest_brief=1
+  done
+}
+run_sanitized thread "$here/tests/tsan.txt"
+run_sanitized address "$here/tests/sanitize.txt"
 echo "all tests passed"

@@ -1,0 +1,126 @@
+#include "actors/studio/rig.hpp"
+#include "pipelines/live/live.hpp"
+#include "pipelines/offline/offline.hpp"
+#include "runtime/motion/motion.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace hullcap {
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// A small studio: 4 cameras at 320x240, the built-in clip's first frames.
+StudioSource small_studio(int frames) {
+  MotionOptions mo;
+  mo.frames = frames;
+  RigOptions ro;
+  ro.cameras = 4;
+  ro.width = 320;
+  ro.height = 240;
+  return StudioSource(load_motion(mo), make_rig(ro), StudioOptions{});
+}
+
+CaptureOptions small_capture() {
+  CaptureOptions c;
+  c.carving.grid = GridSpec::default_volume(64);
+  return c;
+}
+
+std::filesystem::path temp_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("hullcap_pipelines_" + name);
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+TEST(OfflinePipeline, WritesOnePoseLinePerFrameAndIsDeterministic) {
+  const StudioSource studio = small_studio(24);
+  const ReplayInput input = replay_from_studio(studio, "studio:test");
+  OfflineOptions opt;
+  opt.capture = small_capture();
+  opt.out = temp_dir("a");
+  const OfflineResult a = run_offline(input, opt);
+  EXPECT_EQ(a.frames, 24);
+  EXPECT_EQ(a.failed_frames, 0);
+  ASSERT_TRUE(a.eval.has_value());
+  const auto poses = read_poses(opt.out / "poses.jsonl");
+  ASSERT_EQ(poses.size(), 24U);
+  for (int i = 0; i < 24; ++i) EXPECT_EQ(poses[static_cast<std::size_t>(i)].frame, i);
+  // Every frame has a state (tracker quality is measured by the accuracy
+  // report, not here).
+  EXPECT_EQ(a.tracking_frames + a.lost_frames + a.init_frames, 24);
+  EXPECT_TRUE(std::filesystem::exists(opt.out / "trace.json"));
+  EXPECT_TRUE(std::filesystem::exists(opt.out / "summary.json"));
+
+  // Same input, different parallelism and in-flight bound: identical bytes.
+  OfflineOptions opt2 = opt;
+  opt2.out = temp_dir("b");
+  opt2.capture.parallel_frames = 1;
+  opt2.max_in_flight = 2;
+  opt2.stream = true;
+  (void)run_offline(input, opt2);
+  EXPECT_EQ(slurp(opt.out / "poses.jsonl"), slurp(opt2.out / "poses.jsonl"));
+}
+
+TEST(OfflinePipeline, StageFailureIsContainedAndRecorded) {
+  const StudioSource studio = small_studio(6);
+  ReplayInput input = replay_from_studio(studio, "studio:test");
+  // Frame 3 arrives with a camera image of the wrong size: segmentation
+  // throws for that frame only.
+  auto read = input.read;
+  input.read = [read](int frame, std::vector<cv::Mat>& images) {
+    read(frame, images);
+    if (frame == 3) images[1] = cv::Mat(10, 10, CV_8UC3, cv::Scalar(0, 0, 0));
+  };
+  OfflineOptions opt;
+  opt.capture = small_capture();
+  opt.out = temp_dir("fail");
+  const OfflineResult r = run_offline(input, opt);
+  EXPECT_EQ(r.frames, 6);
+  EXPECT_EQ(r.failed_frames, 1);
+  EXPECT_EQ(r.summary.errors, 1U);
+  const auto poses = read_poses(opt.out / "poses.jsonl");
+  ASSERT_EQ(poses.size(), 6U);
+  EXPECT_EQ(poses[3].state, TrackState::kLost);
+  EXPECT_FALSE(poses[3].has_joints);
+}
+
+TEST(OfflinePipeline, BadOptionsAndInputsGiveClearErrors) {
+  const StudioSource studio = small_studio(4);
+  const ReplayInput input = replay_from_studio(studio, "studio:test");
+  OfflineOptions opt;
+  opt.capture = small_capture();
+  opt.out = temp_dir("bad");
+  opt.first_frame = 10;
+  EXPECT_THROW((void)run_offline(input, opt), Error);
+  opt.first_frame = 0;
+  opt.max_in_flight = 0;
+  EXPECT_THROW((void)run_offline(input, opt), Error);
+  EXPECT_THROW((void)replay_from_take("/nonexistent/take"), Error);
+}
+
+TEST(LivePipeline, RunsInRealTimeAndAccountsForEveryFrame) {
+  const StudioSource studio = small_studio(30);
+  LiveOptions opt;
+  opt.capture = small_capture();
+  opt.out = temp_dir("live");
+  const LiveResult r = run_live(studio, opt);
+  // Every frame the camera produced is either posed or counted as dropped.
+  EXPECT_EQ(r.delivered + r.pool_misses, 30);
+  EXPECT_EQ(r.posed + r.source_drops, r.delivered);
+  EXPECT_GE(r.seconds, 29.0 / 30.0);  // paced by the camera clock
+  EXPECT_EQ(read_poses(opt.out / "poses.jsonl").size(), static_cast<std::size_t>(r.posed));
+  EXPECT_EQ(r.pool.in_use, 0U);  // every camera buffer went back to its pool
+}
+
+}  // namespace
+}  // namespace hullcap
