@@ -764,6 +764,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
     have_track_ = true;
     ever_tracked_ = true;
     prev_ = cur_;
+    last_good_ = cur_.j;
     face_ = new_face_;
     out.state = TrackState::kTracking;
     // Refine the body dimensions over the first frames of a track (while the
@@ -782,7 +783,9 @@ PoseResult Tracker::update(const TrackerInput& in) {
   out.back_to_front = prev_.b2f;
   out.left_to_right = prev_.l2r;
   if (ever_tracked_) {
-    out.joints = prev_.j;
+    // While lost, the last tracked pose is shown (flagged untracked), not a
+    // half-finished initialisation attempt.
+    out.joints = last_good_;
     for (int k = 0; k < kNumJoints; ++k) {
       out.tracked[static_cast<std::size_t>(k)] =
           ok && prev_.carried[static_cast<std::size_t>(k)] <= options_.max_carry_frames;

@@ -189,6 +189,7 @@ class Tracker {
   double stature_sum_ = 0;
   Pose prev_{};
   Pose cur_{};
+  Joints15 last_good_{};  // joints of the last tracked frame
   Face face_{};
   Face new_face_{};
   double stature_now_ = 0;  // this frame's L_stat (m)
