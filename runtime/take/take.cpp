@@ -175,7 +175,11 @@ TakeWriter::TakeWriter(fs::path dir, TakeInfo info, const Rig& rig)
 TakeWriter::~TakeWriter() {
   if (finished_) return;
   try {
-    finish(info_.frames);
+    const int frames = truth_.is_open() ? truth_lines_ : info_.frames;
+    if (frames != info_.frames) {
+      spdlog::warn("{}: take ended early: {} of {} frames", dir_.string(), frames, info_.frames);
+    }
+    finish(frames);
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
   }
@@ -216,6 +220,7 @@ void TakeWriter::write_masks(int frame, int camera, const cv::Mat& silhouette,
 void TakeWriter::write_truth(const TruthRecord& r) {
   HULLCAP_CHECK(truth_.is_open(), "take writer was created without truth");
   truth_ << to_json_line(r) << '\n';
+  ++truth_lines_;
 }
 
 void TakeWriter::finish(int frames) {

@@ -76,8 +76,10 @@ class TakeWriter {
   void write_encoded_frame(int frame, int camera, const std::vector<unsigned char>& bytes);
   void write_masks(int frame, int camera, const cv::Mat& silhouette, const cv::Mat& skin);
   void write_truth(const TruthRecord& r);
-  // Writes take.json with the final frame count; called by the destructor
-  // if not called before (errors are then logged, not thrown).
+  // Writes take.json with the final frame count. If it was not called (an
+  // error ended the recording), the destructor writes it with the frames
+  // whose truth line was written (or the planned count for a take without
+  // truth), so what was recorded stays readable; errors are then logged.
   void finish(int frames);
 
   [[nodiscard]] const std::filesystem::path& dir() const { return dir_; }
@@ -88,6 +90,7 @@ class TakeWriter {
   TakeInfo info_;
   std::ofstream truth_;
   bool finished_ = false;
+  int truth_lines_ = 0;
 };
 
 // Reads and validates a take folder. Construction checks take.json, rig.yaml

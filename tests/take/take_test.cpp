@@ -185,6 +185,26 @@ TEST(TakeWriter, JpegFramesAreCloseToTheOriginal) {
   EXPECT_LT(cv::norm(back, smooth, cv::NORM_L1) / static_cast<double>(smooth.total() * 3), 2.0);
 }
 
+TEST(TakeWriter, TakeEndedEarlyKeepsTheFramesWritten) {
+  const fs::path dir = fresh_dir("early");
+  const Rig rig = small_rig(3, 32, 24);
+  {
+    TakeWriter writer(dir, info_for(rig, 5, FrameFormat::kPng), rig);
+    for (int f = 0; f < 2; ++f) {
+      for (int c = 0; c < 3; ++c) {
+        writer.write_frame(f, c, random_image(32, 24, CV_8UC3, 3));
+        writer.write_masks(f, c, cv::Mat::zeros(24, 32, CV_8UC1), cv::Mat::zeros(24, 32, CV_8UC1));
+      }
+      TruthRecord r;
+      r.frame = f;
+      writer.write_truth(r);
+    }
+  }  // no finish(): as when an error stops the recording
+  const TakeReader reader(dir);
+  EXPECT_EQ(reader.frames(), 2);
+  EXPECT_EQ(reader.read_truth().size(), 2u);
+}
+
 std::string error_of(const fs::path& dir) {
   try {
     const TakeReader reader(dir);
