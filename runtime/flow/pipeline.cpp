@@ -5,12 +5,24 @@
 
 #if defined(__SANITIZE_THREAD__)
 // libtbb is not built with ThreadSanitizer, so the synchronisation inside it
-// is invisible and TSan reports its own internal bookkeeping as racy. Only
-// reports whose innermost frame is TBB's are silenced; our code's accesses
-// stay checked (the envelopes annotate each hand-off, see Envelope).
+// is invisible and TSan reports TBB's own bookkeeping as racy. Silenced are
+// only reports whose innermost frame is in TBB's headers, and those against
+// TBB's internal synchronisation objects (its graph wait counter, spin
+// mutexes, aggregators) or the destruction of TBB's nodes after
+// wait_for_all(). Our code's accesses stay checked: the envelopes and the
+// serial bodies annotate each hand-off (see Envelope).
 extern "C" const char* __tsan_default_suppressions() {
   return "race_top:tbb::detail::\n"
-         "race_top:libtbb.so\n";
+         "race_top:oneapi/tbb/\n"
+         "race_top:libtbb.so\n"
+         "race:tbb::detail::d1::wait_context\n"
+         "race:tbb::detail::d1::spin_rw_mutex\n"
+         "race:tbb::detail::d1::aggregator_generic\n"
+         "race:oneapi/tbb/detail/_aggregator.h\n"
+         "race:oneapi/tbb/spin_rw_mutex.h\n"
+         "race:oneapi/tbb/detail/_task.h\n"
+         "race:~function_node\n"
+         "race:~sequencer_node\n";
 }
 #endif
 
