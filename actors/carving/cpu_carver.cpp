@@ -57,10 +57,24 @@ struct CamParams {
   double k1, k2, p1, p2, k3;
   bool distorted;
   int width, height;
+  // Camera coordinates of voxel centres as an affine map of voxel indices:
+  // centre(x, y, z) in camera space = origin + x * step_x + y * step_y + z * step_z.
+  std::array<double, 3> origin, step_x, step_y, step_z;  // metres
 };
 
-CamParams make_params(const Camera& cam) {
+CamParams make_params(const Camera& cam, const GridSpec& grid) {
   CamParams p{};
+  const Eigen::Vector3d o = cam.R * grid.centre(0, 0, 0) + cam.t;
+  const Eigen::Vector3d vs = grid.voxel_size();
+  const Eigen::Vector3d sx = cam.R.col(0) * vs.x(), sy = cam.R.col(1) * vs.y(),
+                        sz = cam.R.col(2) * vs.z();
+  for (int i = 0; i < 3; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    p.origin[k] = o(i);
+    p.step_x[k] = sx(i);
+    p.step_y[k] = sy(i);
+    p.step_z[k] = sz(i);
+  }
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) p.r[static_cast<std::size_t>(3 * i + j)] = cam.R(i, j);
     p.t[static_cast<std::size_t>(i)] = cam.t(i);
@@ -85,20 +99,28 @@ enum class Verdict { kOutside, kInside, kMixed };
 
 // Bounds, in camera p's image, the round-half-up pixels of every point of the
 // world box [lo, hi] and classifies the box against the mask summary.
-Verdict classify(const CamParams& p, const MaskTiles& tiles, const Eigen::Vector3d& lo,
-                 const Eigen::Vector3d& hi) {
+Verdict classify(const CamParams& p, const MaskTiles& tiles, int vx0, int vy0, int vz0, int vx1,
+                 int vy1, int vz1) {
+  // Camera-space corners of the box of voxel centres [vx0, vx1] x [vy0, vy1] x [vz0, vz1].
+  std::array<double, 3> base, ex, ey, ez;
+  for (std::size_t i = 0; i < 3; ++i) {
+    base[i] = p.origin[i] + vx0 * p.step_x[i] + vy0 * p.step_y[i] + vz0 * p.step_z[i];
+    ex[i] = (vx1 - vx0) * p.step_x[i];
+    ey[i] = (vy1 - vy0) * p.step_y[i];
+    ez[i] = (vz1 - vz0) * p.step_z[i];
+  }
   double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin;
   double ymin = xmin, ymax = -xmin;
   for (int c = 0; c < 8; ++c) {
-    const double X = (c & 1) != 0 ? hi.x() : lo.x();
-    const double Y = (c & 2) != 0 ? hi.y() : lo.y();
-    const double Z = (c & 4) != 0 ? hi.z() : lo.z();
-    const double cz = p.r[6] * X + p.r[7] * Y + p.r[8] * Z + p.t[2];
+    const double fx = (c & 1) != 0 ? 1.0 : 0.0, fy = (c & 2) != 0 ? 1.0 : 0.0,
+                 fz = (c & 4) != 0 ? 1.0 : 0.0;
+    const double cz = base[2] + fx * ex[2] + fy * ey[2] + fz * ez[2];
     // Depth is linear over the box: all corners in front => the whole box is.
     if (cz <= kMinDepth) return Verdict::kMixed;
-    const double cx = p.r[0] * X + p.r[1] * Y + p.r[2] * Z + p.t[0];
-    const double cy = p.r[3] * X + p.r[4] * Y + p.r[5] * Z + p.t[1];
-    const double xn = cx / cz, yn = cy / cz;
+    const double cx = base[0] + fx * ex[0] + fy * ey[0] + fz * ez[0];
+    const double cy = base[1] + fx * ex[1] + fy * ey[1] + fz * ez[1];
+    const double inv = 1.0 / cz;
+    const double xn = cx * inv, yn = cy * inv;
     xmin = std::min(xmin, xn);
     xmax = std::max(xmax, xn);
     ymin = std::min(ymin, yn);
@@ -361,35 +383,29 @@ class BlockCarver {
   BlockCarver(const GridSpec& g, const Rig& rig, const std::vector<cv::Mat>& masks,
               const std::vector<CamParams>& params, const std::vector<MaskTiles>& tiles,
               std::uint64_t* words)
-      : g_(g),
-        vs_(g.voxel_size()),
-        rig_(rig),
-        masks_(masks),
-        params_(params),
-        tiles_(tiles),
-        words_(words) {}
+      : g_(g), rig_(rig), masks_(masks), params_(params), tiles_(tiles), words_(words) {}
 
   void node(int x0, int y0, int z0, int size, std::uint32_t active) {
     const int x1 = std::min(x0 + size, g_.nx), y1 = std::min(y0 + size, g_.ny),
               z1 = std::min(z0 + size, g_.nz);
     if (x0 >= x1 || y0 >= y1 || z0 >= z1) return;
     ++counters.nodes;
-    const Eigen::Vector3d lo = g_.centre(x0, y0, z0);
-    const Eigen::Vector3d hi = g_.centre(x1 - 1, y1 - 1, z1 - 1);
     // The camera that carved the last node is tried first: neighbouring
     // nodes tend to fall outside the same silhouette.
     std::uint32_t order = active;
     if (((active >> hint_) & 1U) != 0) {
-      const Verdict verdict = classify(params_[static_cast<std::size_t>(hint_)],
-                                       tiles_[static_cast<std::size_t>(hint_)], lo, hi);
+      const Verdict verdict =
+          classify(params_[static_cast<std::size_t>(hint_)],
+                   tiles_[static_cast<std::size_t>(hint_)], x0, y0, z0, x1 - 1, y1 - 1, z1 - 1);
       if (verdict == Verdict::kOutside) return;
       if (verdict == Verdict::kInside) active &= ~(1U << hint_);
       order &= ~(1U << hint_);
     }
     for (std::uint32_t a = order; a != 0; a &= a - 1) {
       const int c = std::countr_zero(a);
-      const Verdict verdict = classify(params_[static_cast<std::size_t>(c)],
-                                       tiles_[static_cast<std::size_t>(c)], lo, hi);
+      const Verdict verdict =
+          classify(params_[static_cast<std::size_t>(c)], tiles_[static_cast<std::size_t>(c)], x0,
+                   y0, z0, x1 - 1, y1 - 1, z1 - 1);
       if (verdict == Verdict::kOutside) {
         hint_ = c;
         return;
@@ -447,14 +463,13 @@ class BlockCarver {
   std::uint32_t test_row(int c, int x0, int y, int z, std::uint32_t alive) {
     const CamParams& p = params_[static_cast<std::size_t>(c)];
     const cv::Mat& mask = masks_[static_cast<std::size_t>(c)];
-    const Eigen::Vector3d b = g_.centre(x0, y, z);
     RowInput in;
-    in.bx = p.r[0] * b.x() + p.r[1] * b.y() + p.r[2] * b.z() + p.t[0];
-    in.by = p.r[3] * b.x() + p.r[4] * b.y() + p.r[5] * b.z() + p.t[1];
-    in.bz = p.r[6] * b.x() + p.r[7] * b.y() + p.r[8] * b.z() + p.t[2];
-    in.dx = p.r[0] * vs_.x();
-    in.dy = p.r[3] * vs_.x();
-    in.dz = p.r[6] * vs_.x();
+    in.bx = p.origin[0] + x0 * p.step_x[0] + y * p.step_y[0] + z * p.step_z[0];
+    in.by = p.origin[1] + x0 * p.step_x[1] + y * p.step_y[1] + z * p.step_z[1];
+    in.bz = p.origin[2] + x0 * p.step_x[2] + y * p.step_y[2] + z * p.step_z[2];
+    in.dx = p.step_x[0];
+    in.dy = p.step_x[1];
+    in.dz = p.step_x[2];
     const RowVerdict v = row_fn_(p, mask.data, mask.step[0], in);
     counters.leaf_tests += kLeaf;  // a row is computed whole
     std::uint32_t keep = v.keep & alive;
@@ -471,7 +486,6 @@ class BlockCarver {
   }
 
   const GridSpec& g_;
-  Eigen::Vector3d vs_;
   const Rig& rig_;
   const std::vector<cv::Mat>& masks_;
   const std::vector<CamParams>& params_;
@@ -509,7 +523,7 @@ void CpuCarver::carve(const Rig& rig, const std::vector<cv::Mat>& masks, Occupan
 
   auto run = [&] {
     tbb::parallel_for(std::size_t{0}, ncam, [&](std::size_t i) {
-      m.params[i] = make_params(rig.cameras[i]);
+      m.params[i] = make_params(rig.cameras[i], g);
       m.tiles[i].build(masks[i]);
     });
     tbb::parallel_for(0, bx * by * bz, [&](int b) {
