@@ -40,15 +40,15 @@ double run_pair(TryPush try_push, TryPop try_pop) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-double ring_seconds() {
-  hullcap::SpscRing<std::uint64_t> ring(kCapacity);
+double ring_seconds(std::size_t capacity = kCapacity) {
+  hullcap::SpscRing<std::uint64_t> ring(capacity);
   return run_pair([&](std::uint64_t v) { return ring.try_push(v); },
                   [&](std::uint64_t& v) { return ring.try_pop(v); });
 }
 
-double tbb_seconds() {
+double tbb_seconds(std::size_t capacity = kCapacity) {
   tbb::concurrent_bounded_queue<std::uint64_t> q;
-  q.set_capacity(kCapacity);
+  q.set_capacity(static_cast<std::ptrdiff_t>(capacity));
   return run_pair([&](std::uint64_t v) { return q.try_push(v); },
                   [&](std::uint64_t& v) { return q.try_pop(v); });
 }
@@ -69,12 +69,16 @@ BENCHMARK(BM_TbbConcurrentBoundedQueue)
     ->Iterations(5);
 
 // Both queues, alternating within each iteration; counters give items/s of
-// each and their ratio.
+// each and their ratio. The argument is the capacity: when the two threads
+// cannot run at the same time (more runnable threads than cores), every
+// context switch moves at most one ring-full, so a larger ring shows more of
+// the queues' own cost and less of the scheduler's.
 void BM_RingVsTbbQueue(benchmark::State& state) {
+  const auto capacity = static_cast<std::size_t>(state.range(0));
   double ring = 0, tbbq = 0;
   for (auto _ : state) {
-    const double r = ring_seconds();
-    const double t = tbb_seconds();
+    const double r = ring_seconds(capacity);
+    const double t = tbb_seconds(capacity);
     ring += r;
     tbbq += t;
     state.SetIterationTime(r + t);
@@ -84,7 +88,12 @@ void BM_RingVsTbbQueue(benchmark::State& state) {
   state.counters["tbb_items_per_s"] = benchmark::Counter(n / tbbq);
   state.counters["ring_over_tbb"] = benchmark::Counter(tbbq / ring);
 }
-BENCHMARK(BM_RingVsTbbQueue)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(BM_RingVsTbbQueue)
+    ->Arg(1024)
+    ->Arg(65536)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(5);
 
 // One thread, batches of half the capacity pushed then popped: the cost of
 // the operations themselves, free of scheduling effects.
