@@ -76,6 +76,13 @@ void TrackerOptions::check() const {
   require(shoulder_half_width_ratio > 0 && shoulder_half_width_ratio < 0.5,
           "shoulder_half_width_ratio", "must be in (0, 0.5) (of L_stat)");
   require(min_head_fill >= 0 && min_head_fill < 1, "min_head_fill", "must be in [0, 1)");
+  require(!elbow_ik || shoulder_half_width_ratio > 0, "elbow_ik",
+          "needs shoulder_half_width_ratio > 0");
+  require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
+  require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
+          "must be in [0, 0.3) (of L_stat)");
+  require(hip_half_width_ratio > 0 && hip_half_width_ratio < 0.3, "hip_half_width_ratio",
+          "must be in (0, 0.3) (of L_stat)");
   require(epsilon_head > 0, "epsilon_head", "must be > 0 m");
   require(head_max_iterations >= 1, "head_max_iterations", "must be >= 1");
   require(epsilon_torso > 0, "epsilon_torso", "must be > 0 m");
@@ -550,9 +557,31 @@ void Tracker::fit_shoulders() {
   used_.assign(comps_.count(), 0);
   for (int side = 0; side < 2; ++side) {
     const bool right = side == 1;
-    const Vec3 e = J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL);
+    Vec3 e = J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL);
     // Where the shoulder sits on the torso frame (anthropometric prior).
     const Vec3 prior = cur_.b + cur_.t2d * drop + cur_.l2r * (right ? half : -half);
+    if (options_.elbow_ik) {
+      // The elbow lies on the circle where the sphere of radius L_arm about
+      // the shoulder prior meets the sphere of the forearm length about the
+      // hand: keep the point of that circle nearest the forearm-axis elbow.
+      const Vec3 h = J(cur_.j, right ? Joint::kHandR : Joint::kHandL);
+      const double la = body_.arm;
+      const double lf = options_.hand_to_elbow_ratio > 0
+                            ? options_.hand_to_elbow_ratio * body_.stature
+                            : body_.forearm;
+      const double d = (h - prior).norm();
+      const Vec3 u = unit_or(h - prior, -Vec3::UnitZ());
+      if (d >= la + lf || d <= std::abs(la - lf)) {
+        e = prior + u * (d >= la + lf ? la : la * d / std::max(la + lf, 1e-9));
+      } else {
+        const double a = (d * d + la * la - lf * lf) / (2 * d);
+        const double r = std::sqrt(std::max(0.0, la * la - a * a));
+        const Vec3 centre = prior + u * a;
+        const Vec3 off = orthogonal_unit(e - centre, u, cur_.b2f);
+        e = centre + off * r;
+      }
+      J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL) = e;
+    }
     Vec3 target = prior;
     const int c = nearest_component(comps_, tmp_pts_, e);
     if (c >= 0) {
@@ -689,7 +718,16 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     }
     J(cur_.j, foot_j) = foot;
     J(cur_.j, knee_j) = knee;
-    J(cur_.j, hip_j) = knee + unit_or(hip_far - knee, up) * body_.thigh;
+    // The thigh set's far extremum is pulled by torso voxels outside the
+    // cylinder (hips wider than R_torso); the pelvis frame gives a steadier
+    // hip target, blended in by hip_prior_weight (see README).
+    const double hs = right ? options_.hip_half_width_ratio : -options_.hip_half_width_ratio;
+    const Vec3 prior = J(cur_.j, Joint::kPelvis) +
+                       cur_.t2d * options_.hip_drop_ratio * body_.stature +
+                       cur_.l2r * hs * body_.stature;
+    const double w = options_.hip_prior_weight;
+    const Vec3 target = (1 - w) * hip_far + w * prior;
+    J(cur_.j, hip_j) = knee + unit_or(target - knee, up) * body_.thigh;
     for (Joint k : {hip_j, knee_j, foot_j}) carry(k, true);
   }
   if (init && !any) {

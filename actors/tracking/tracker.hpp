@@ -44,14 +44,25 @@ struct TrackerOptions {
   // anthropometric segment table; see README). 0 = the paper as written.
   double head_joint_ratio = 0.03;     // T, B at C -/+ this along the head axis (0 = R_head, paper)
   double pelvis_ratio = 0.28;         // pelvis = B + D_t2d * this * L_stat (0 = the cap, paper)
-  double hand_to_elbow_ratio = 0.13;  // hand centre to elbow, / L_stat (0 = forearm_ratio, paper)
+  double hand_to_elbow_ratio = 0.14;  // hand centre to elbow, / L_stat (0 = forearm_ratio, paper)
   double ankle_height_ratio = 0.039;  // ankle above the sole (Winter), / L_stat
   double foot_clear_ratio = 0.08;  // calf axis from calf voxels this far above the sole, / L_stat
   // Shoulders: the paper's S = E + unit(Cog(V_arm) - E) * L_arm, pulled
   // towards an anthropometric prior on the torso frame by this weight.
-  double shoulder_prior_weight = 0;         // 0 = the paper, 1 = the prior's direction only
+  double shoulder_prior_weight = 1;         // 0 = the paper, 1 = the prior's direction only
   double shoulder_drop_ratio = 0.10;        // prior: shoulders this far below B along D_t2d
   double shoulder_half_width_ratio = 0.13;  // prior: and this far to either side along D_l2r
+
+  // Elbows: the forearm-axis elbow moved onto the circle that keeps the
+  // upper arm (L_arm from the shoulder prior) and the forearm (hand to elbow)
+  // lengths; arms touching the torso or thighs bend the forearm axis.
+  bool elbow_ik = true;
+
+  // Hips: the paper's thigh extremum pulled towards the hip joint on the
+  // pelvis frame (CMU proportions) by this weight.
+  double hip_prior_weight = 1.0;       // 0 = the paper
+  double hip_drop_ratio = 0.065;       // prior: hips this far below the pelvis along D_t2d
+  double hip_half_width_ratio = 0.06;  // prior: and this far to either side along D_l2r
 
   // Initialisation: the head sphere must be at least this full of hull
   // voxels (fraction of its volume; hull input only), which tells the face

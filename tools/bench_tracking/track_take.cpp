@@ -1,0 +1,144 @@
+// hullcap-track-take: runs the tracker on a studio take written with --masks,
+// carving the true silhouettes and using the true skin masks, and scores it
+// against truth.jsonl. Isolates the tracker's error from the segmentation's.
+// Usage: hullcap-track-take --take DIR [--grid N] [--frames N] [--skip N]
+//        [--poses FILE] [--set name=value ...]
+#include "actors/carving/carver.hpp"
+#include "actors/tracking/tracker.hpp"
+#include "actors/visibility/visibility.hpp"
+#include "runtime/core/error.hpp"
+#include "runtime/poses/evaluation.hpp"
+#include "runtime/take/take.hpp"
+
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace hullcap {
+namespace {
+
+// Tracker options settable from the command line, by name.
+std::map<std::string, double*> option_table(TrackerOptions& o) {
+  return {{"head_radius_ratio", &o.head_radius_ratio},
+          {"torso_length_ratio", &o.torso_length_ratio},
+          {"torso_radius_ratio", &o.torso_radius_ratio},
+          {"forearm_ratio", &o.forearm_ratio},
+          {"arm_ratio", &o.arm_ratio},
+          {"thigh_ratio", &o.thigh_ratio},
+          {"calf_ratio", &o.calf_ratio},
+          {"reach_ratio", &o.reach_ratio},
+          {"head_joint_ratio", &o.head_joint_ratio},
+          {"pelvis_ratio", &o.pelvis_ratio},
+          {"hand_to_elbow_ratio", &o.hand_to_elbow_ratio},
+          {"ankle_height_ratio", &o.ankle_height_ratio},
+          {"foot_clear_ratio", &o.foot_clear_ratio},
+          {"shoulder_prior_weight", &o.shoulder_prior_weight},
+          {"shoulder_drop_ratio", &o.shoulder_drop_ratio},
+          {"shoulder_half_width_ratio", &o.shoulder_half_width_ratio},
+          {"min_head_fill", &o.min_head_fill},
+          {"hip_prior_weight", &o.hip_prior_weight},
+          {"hip_drop_ratio", &o.hip_drop_ratio},
+          {"hip_half_width_ratio", &o.hip_half_width_ratio}};
+}
+
+int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
+        const std::string& poses_file, const std::vector<std::string>& sets, bool hull) {
+  TakeReader take(take_dir);
+  if (!take.has_masks()) throw Error(take_dir + ": take has no masks/ (write it with --masks)");
+  if (!take.has_truth()) throw Error(take_dir + ": take has no truth.jsonl");
+  TrackerOptions topt;
+  topt.use_hull = hull;
+  topt.fps = take.info().fps;
+  auto table = option_table(topt);
+  for (const std::string& s : sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || table.count(s.substr(0, eq)) == 0) {
+      throw Error("--set " + s + ": expected name=value with a known tracker option");
+    }
+    *table[s.substr(0, eq)] = std::stod(s.substr(eq + 1));
+  }
+  Tracker tracker(topt);
+  CarveOptions copt;
+  copt.grid = GridSpec::default_volume(grid_n);
+  auto made_carver = Carver::create(copt);
+  std::unique_ptr<Carver> carver = std::move(made_carver.value());
+  auto made_vis = Visibility::create(VisibilityOptions{});
+  std::unique_ptr<Visibility> vis = std::move(made_vis.value());
+  const int n = max_frames > 0 ? std::min(max_frames, take.frames()) : take.frames();
+  std::vector<TruthRecord> truth = take.read_truth();
+  truth.resize(static_cast<std::size_t>(n));
+  std::vector<PoseRecord> poses;
+  std::vector<cv::Mat> sil(static_cast<std::size_t>(take.cameras()));
+  std::vector<cv::Mat> skin(sil.size());
+  Occupancy hull_occ;
+  ReconstructionSets sets_out;
+  double track_s = 0;
+  for (int f = 0; f < n; ++f) {
+    for (int c = 0; c < take.cameras(); ++c) {
+      take.read_masks(f, c, sil[static_cast<std::size_t>(c)], skin[static_cast<std::size_t>(c)]);
+    }
+    carver->carve(take.rig(), sil, hull_occ);
+    vis->compute(take.rig(), hull_occ, skin, sets_out);
+    const auto t0 = std::chrono::steady_clock::now();
+    const PoseResult r = tracker.update(
+        TrackerInput{sets_out.grid, &sets_out.hull, sets_out.visible, sets_out.skin, f});
+    track_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    PoseRecord p;
+    p.frame = f;
+    p.t = f / take.info().fps;
+    p.state = r.state;
+    p.has_joints = r.has_joints;
+    p.joints = r.joints;
+    p.tracked = r.tracked;
+    poses.push_back(p);
+    if (r.state != TrackState::kTracking) {
+      std::fprintf(stderr, "frame %d: %s (%s)\n", f, std::string(to_string(r.state)).c_str(),
+                   r.reason);
+    }
+  }
+  if (!poses_file.empty()) {
+    std::ofstream out(poses_file);
+    for (const PoseRecord& p : poses) out << to_json_line(p) << '\n';
+  }
+  EvalOptions eo;
+  eo.skip_frames = skip;
+  const EvalReport rep = evaluate(truth, poses, eo, take_dir + "/truth.jsonl", "tracker");
+  std::fputs(format_table(rep).c_str(), stdout);
+  std::printf("tracker_ms=%.3f\n", 1000 * track_s / std::max(1, n));
+  return 0;
+}
+
+}  // namespace
+}  // namespace hullcap
+
+int main(int argc, char** argv) {
+  CLI::App app{"Tracker accuracy on a studio take carved from its true masks"};
+  std::string take;
+  int grid = 128;
+  int frames = 0;
+  int skip = 0;
+  bool surface = false;
+  std::string poses;
+  std::vector<std::string> sets;
+  app.add_option("--take", take, "studio take written with --masks")->required();
+  app.add_option("--grid", grid, "voxels per axis")->capture_default_str();
+  app.add_option("--frames", frames, "frames to process (0 = all)");
+  app.add_option("--skip", skip, "frames excluded from the score at the start");
+  app.add_option("--poses", poses, "also write poses.jsonl here");
+  app.add_flag("--surface", surface, "active set = visible surface voxels (paper) not the hull");
+  app.add_option("--set", sets, "tracker option name=value (ratios of L_stat)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return hullcap::run(take, grid, frames, skip, poses, sets, !surface);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hullcap-track-take: %s\n", e.what());
+    return 1;
+  }
+}
