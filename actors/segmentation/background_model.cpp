@@ -116,6 +116,15 @@ void BackgroundModel::update_thresholds() {
 
 namespace {
 
+// Function multi-versioning (an AVX2 clone picked at load time by an ifunc
+// resolver). ThreadSanitizer instruments the resolver, which then runs before
+// its runtime is up and crashes, so TSan builds get the baseline only.
+#if defined(__SANITIZE_THREAD__)
+#define HULLCAP_SEG_CLONES
+#else
+#define HULLCAP_SEG_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+
 // The distortion test over n pixels. With E = mean + 1 and I = pixel + 1 (the
 // pedestal keeps a black background's direction defined):
 //   alpha * |E|^2 = I.E,   CD^2 * |E|^2 = |I|^2 |E|^2 - (I.E)^2.
@@ -156,11 +165,12 @@ inline __attribute__((always_inline)) int classify_span(const std::uint8_t* __re
 // bound `quick` (min(tc, tb) * spread / sqrt(3), rounded down) is background
 // without the float test: same result, a fraction of the work on the
 // (mostly background) image.
-__attribute__((target_clones("avx2", "default"))) int classify_row(
-    const std::uint8_t* __restrict img, const std::uint8_t* __restrict mean,
-    const std::uint8_t* __restrict quick, const float* __restrict chroma_k,
-    std::uint8_t* __restrict out, int width, float brightness_ratio, float lo, float hi,
-    bool fast_path) {
+HULLCAP_SEG_CLONES int classify_row(const std::uint8_t* __restrict img,
+                                    const std::uint8_t* __restrict mean,
+                                    const std::uint8_t* __restrict quick,
+                                    const float* __restrict chroma_k, std::uint8_t* __restrict out,
+                                    int width, float brightness_ratio, float lo, float hi,
+                                    bool fast_path) {
   constexpr int kBlock = 32;
   int count = 0;
   int x = 0;

@@ -3,7 +3,9 @@
 #include "runtime/core/clock.hpp"
 #include "runtime/core/error.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <cmath>
 #include <utility>
@@ -154,9 +156,15 @@ void MaskSetSegmenter::segment(const std::vector<cv::Mat>& frames, MaskSet& out)
   out.silhouettes.resize(cameras_.size());
   out.skins.resize(cameras_.size());
   out.stats.resize(cameras_.size());
-  tbb::parallel_for(std::size_t{0}, cameras_.size(), [&](std::size_t i) {
-    cameras_[i].segment(frames[i], out.silhouettes[i], out.skins[i], &out.stats[i]);
-  });
+  // One task per camera; the simple partitioner never splits or batches
+  // them (a camera is the unit of work).
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, cameras_.size(), 1),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          cameras_[i].segment(frames[i], out.silhouettes[i], out.skins[i], &out.stats[i]);
+      },
+      tbb::simple_partitioner());
 }
 
 }  // namespace hullcap
