@@ -5,6 +5,11 @@
 #include "actors/carving/egl/egl_carver.hpp"
 #include "actors/carving/synthetic.hpp"
 
+#if defined(HULLCAP_BENCH_VISIBILITY)
+#include "actors/visibility/egl/egl_visibility.hpp"
+#include "actors/visibility/visibility.hpp"
+#endif
+
 #include <benchmark/benchmark.h>
 #include <spdlog/spdlog.h>
 
@@ -78,6 +83,48 @@ void carve_args(benchmark::internal::Benchmark* b) {
 }
 
 BENCHMARK(BM_Carve)->Apply(carve_args);
+
+#if defined(HULLCAP_BENCH_VISIBILITY)
+// Visibility + skin voxels of the carved person at 128^3, 4 cameras at
+// 640x480, item buffer at half resolution; args: backend 0 = cpu, 1 = egl.
+void BM_Visibility(benchmark::State& state) {
+  const Input& in = input(640, 480);
+  CarveOptions co;
+  co.grid = GridSpec::default_volume(static_cast<int>(state.range(0)));
+  co.backend = CarveBackend::kCpu;
+  auto carver = Carver::create(co);
+  Occupancy hull;
+  (*carver)->carve(in.rig, in.masks, hull);
+  std::vector<cv::Mat> skin;
+  for (const cv::Mat& m : in.masks) {
+    cv::Mat s = cv::Mat::zeros(m.size(), CV_8UC1);
+    m.rowRange(0, m.rows / 4).copyTo(s.rowRange(0, m.rows / 4));  // the head region as "skin"
+    skin.push_back(s);
+  }
+  VisibilityOptions vo;
+  vo.backend = state.range(1) == 0 ? VisibilityBackend::kCpu : VisibilityBackend::kEgl;
+  auto vis = Visibility::create(vo);
+  if (!vis) {
+    state.SkipWithError(vis.error().c_str());
+    return;
+  }
+  ReconstructionSets sets;
+  (*vis)->compute(in.rig, hull, skin, sets);
+  for (auto _ : state) {
+    (*vis)->compute(in.rig, hull, skin, sets);
+    benchmark::DoNotOptimize(sets.visible.data());
+  }
+  state.SetLabel((*vis)->name());
+  state.counters["visible"] = static_cast<double>(sets.visible.size());
+  state.counters["skin"] = static_cast<double>(sets.skin.size());
+}
+BENCHMARK(BM_Visibility)
+    ->Args({128, 0})
+    ->Args({128, 1})
+    ->ArgNames({"grid", "egl"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+#endif
 
 }  // namespace
 }  // namespace hullcap

@@ -231,7 +231,7 @@ class EglCarver final : public Carver {
     vertex_array_ = gl::make_vertex_array(*context_);
     gl::check_gl(gl, "EGL carver setup");
     spdlog::debug("EGL carver: {} on {} ({}, {})", to_string(method_), info.gl_renderer,
-                 info.gl_version, info.platform);
+                  info.gl_version, info.platform);
   }
 
   ~EglCarver() override {
