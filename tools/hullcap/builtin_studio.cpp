@@ -4,16 +4,14 @@
 #include "runtime/core/error.hpp"
 #include "runtime/motion/motion.hpp"
 
-#include <cmath>
 #include <filesystem>
 
 namespace hullcap::cli {
 
 BuiltinStudio make_builtin_studio(int frames) {
-  constexpr double kSeconds = 10.0;
-  MotionOptions mo;
+  MotionOptions mo;  // the whole built-in clip at 30 fps, after the warm-up pose
   mo.fps = 30;
-  mo.frames = frames > 0 ? frames : static_cast<int>(std::lround(kSeconds * mo.fps));
+  mo.frames = frames > 0 ? frames : -1;
   if (!std::filesystem::exists(default_motion_path())) {
     throw Error(fmt::format("the built-in clip {} is missing: reinstall hullcap or give --take",
                             default_motion_path().string()));
