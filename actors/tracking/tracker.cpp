@@ -2,6 +2,7 @@
 
 #include "runtime/core/error.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -78,17 +79,23 @@ void TrackerOptions::check() const {
   require(min_head_fill >= 0 && min_head_fill < 1, "min_head_fill", "must be in [0, 1)");
   require(!elbow_ik || shoulder_half_width_ratio > 0, "elbow_ik",
           "needs shoulder_half_width_ratio > 0");
+  require(elbow_candidates >= 0 && elbow_candidates <= 360, "elbow_candidates",
+          "must be in [0, 360]");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
           "must be in [0, 0.3) (of L_stat)");
   require(hip_half_width_ratio > 0 && hip_half_width_ratio < 0.3, "hip_half_width_ratio",
           "must be in (0, 0.3) (of L_stat)");
+  require(head_axis_max_step > 0 && head_axis_max_step <= 3.1416, "head_axis_max_step",
+          "must be in (0, pi] rad");
   require(epsilon_head > 0, "epsilon_head", "must be > 0 m");
   require(head_max_iterations >= 1, "head_max_iterations", "must be >= 1");
   require(epsilon_torso > 0, "epsilon_torso", "must be > 0 m");
   require(torso_max_iterations >= 1, "torso_max_iterations", "must be >= 1");
   require(min_skin_component >= 1, "min_skin_component", "must be >= 1 voxel");
+  require(min_skin_area >= 0, "min_skin_area", "must be >= 0 m^2");
   require(min_component >= 1, "min_component", "must be >= 1 voxel");
+  require(reach_slack > 0, "reach_slack", "must be > 0 (fraction)");
   require(join_distance > 0, "join_distance", "must be > 0 m");
   require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
   require(min_voxels >= 1, "min_voxels", "must be >= 1 voxel");
@@ -151,6 +158,13 @@ bool Tracker::load(const TrackerInput& in, PoseResult& out) {
   active_.assign(ids_.size(), 1);
   skin_ids_.assign(in.skin.begin(), in.skin.end());
   voxel_centres(grid_, skin_ids_, skin_pts_);
+  {
+    // Skin blobs are visible surface: their voxel count scales with the
+    // area of a voxel face, so the noise threshold is an area.
+    const Eigen::Vector3d vs = grid_.voxel_size();
+    min_skin_voxels_ = static_cast<std::size_t>(std::max<double>(
+        options_.min_skin_component, std::round(options_.min_skin_area / (vs.x() * vs.y()))));
+  }
   out.active_voxels = static_cast<int>(ids_.size());
 
   if (static_cast<int>(ids_.size()) < options_.min_voxels) {
@@ -251,8 +265,28 @@ Eigen::Vector3d Tracker::elbow_from(std::span<const std::uint32_t> farm, const V
 
 // ----------------------------------------------------------------- head ---
 
+Eigen::Vector3d Tracker::face_direction(const Vec3& face_c, const Vec3& head_c, const Vec3& axis,
+                                        const Vec3& ref) const {
+  // The paper's D_b2f = Cog(V_face) - C is a few centimetres long when the
+  // face is seen with the front of the neck (its centroid then lies below C
+  // more than in front of it), so its direction orthogonal to the head axis
+  // is noise. The visible face is a shell on the front of the head: the
+  // axis of its least inertia is its normal, i.e. back-to-front; the
+  // centroid offset only gives its sign at initialisation.
+  const bool init = !have_track_;
+  const Vec3 paper = orthogonal_unit(face_c - head_c, axis, orthogonal_unit(ref, axis, prev_.b2f));
+  if (!options_.face_normal || new_face_all_.size() < 8) return paper;
+  const Inertia fi = inertia(new_face_all_);
+  if (fi.eigenvalues[1] < 1.5 * fi.eigenvalues[2]) return paper;  // not a shell
+  Vec3 n = orthogonal_unit(fi.axes.col(2), axis, paper);
+  // Sign: the previous direction while tracking (a body does not turn
+  // half-way round in a frame), the centroid direction at initialisation.
+  if (n.dot(init ? paper : orthogonal_unit(ref, axis, paper)) < 0) n = -n;
+  return n;
+}
+
 bool Tracker::fit_head(bool init, PoseResult& out) {
-  labeler_.label(grid_, skin_ids_, comps_, static_cast<std::size_t>(options_.min_skin_component));
+  labeler_.label(grid_, skin_ids_, comps_, min_skin_voxels_);
   if (comps_.count() == 0) {
     out.reason = "no skin component (face not seen)";
     return false;
@@ -287,6 +321,8 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   for (std::size_t k = 0; k < members.size(); k += stride) {
     new_face_.points.push_back(skin_pts_[members[k]]);
   }
+  new_face_all_.clear();
+  for (std::uint32_t m : members) new_face_all_.push_back(skin_pts_[m]);
   new_face_.centroid = face_c;
   if (init) {
     if (face_c.z() < 0.7 * body_.stature + grid_.min.z()) {
@@ -335,6 +371,10 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   // A nearly round set has no reliable principal axis: keep the reference.
   if (in.eigenvalues[0] < 1.1 * in.eigenvalues[1]) axis = ref;
   if (axis.dot(ref) < 0) axis = -axis;
+  // Nor does one whose axis turns faster than a head can (a head sphere
+  // holding the top of the shoulders or a raised arm leans its axis towards
+  // them): the face direction, orthogonalised to it, would spin.
+  if (axis.dot(ref) < std::cos(options_.head_axis_max_step)) axis = ref;
   cur_.head_centre = c;
   cur_.head_axis = axis;
   // The paper's T and B are where the sphere meets the axis; the truth's head
@@ -344,7 +384,7 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   J(cur_.j, Joint::kHeadTop) = c + axis * rj;
   cur_.b = c - axis * rj;
   J(cur_.j, Joint::kNeck) = cur_.b;
-  cur_.b2f = orthogonal_unit(face_c - c, axis, prev_.b2f);
+  cur_.b2f = face_direction(face_c, c, axis, init ? Vec3(face_c - c) : prev_.b2f);
   deactivate(set_a_);
   return true;
 }
@@ -390,6 +430,27 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
       options_.pelvis_ratio > 0 ? options_.pelvis_ratio * body_.stature : body_.torso_length;
   J(cur_.j, Joint::kPelvis) = b + d * pr;
   cur_.b2f = orthogonal_unit(cur_.b2f, d, prev_.b2f);
+  if (options_.torso_depth_axis) {
+    // A torso is wider than deep: the least-spread direction of the torso
+    // voxels across the torso axis is back-to-front, steadier than the face
+    // shell's normal; the face gives its sign.
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    const Vec3 cog = centroid_of(set_b_);
+    for (std::uint32_t k : set_b_) {
+      Vec3 q = pts_[k].cast<double>() - cog;
+      q -= q.dot(d) * d;
+      cov += q * q.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    // Eigenvalues ascending: [0] ~ 0 along d, [1] depth, [2] width.
+    const double depth = es.eigenvalues()[1];
+    const double width = es.eigenvalues()[2];
+    if (width > options_.torso_anisotropy * depth) {
+      Vec3 n = orthogonal_unit(es.eigenvectors().col(1), d, cur_.b2f);
+      if (n.dot(cur_.b2f) < 0) n = -n;
+      cur_.b2f = n;
+    }
+  }
   cur_.l2r = unit_or(d.cross(cur_.b2f), prev_.l2r);
   deactivate(set_b_);
   return true;
@@ -398,6 +459,18 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
 // ---------------------------------------------------------------- hands ---
 
 bool Tracker::fit_hands(bool init, PoseResult& out) {
+  // The limb voxels (hull minus head and torso), for the elbow search.
+  have_limb_occ_ = options_.use_hull && options_.elbow_candidates > 0;
+  if (have_limb_occ_) {
+    if (limb_occ_.spec() == grid_ && !limb_occ_.words().empty()) {
+      limb_occ_.clear();
+    } else {
+      limb_occ_.reset(grid_);
+    }
+    for (std::size_t k = 0; k < ids_.size(); ++k) {
+      if (active_[k] != 0) limb_occ_.set(ids_[k]);
+    }
+  }
   // V_hand: skin voxels outside the face within the reach sphere at B.
   const Point3f bf = cur_.b.cast<float>();
   const auto reach2 = static_cast<float>(body_.reach * body_.reach);
@@ -412,7 +485,7 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
   std::sort(hand_skin_.begin(), hand_skin_.end());
   for (std::uint32_t m : hand_skin_) tmp_ids_.push_back(skin_ids_[m]);
   Components& hands = hand_comps_;
-  labeler_.label(grid_, tmp_ids_, hands, static_cast<std::size_t>(options_.min_skin_component));
+  labeler_.label(grid_, tmp_ids_, hands, min_skin_voxels_);
   auto hand_centre = [&](std::size_t c) {
     Vec3 s = Vec3::Zero();
     for (std::uint32_t m : hands.component(c)) s += skin_pts_[hand_skin_[m]].cast<double>();
@@ -426,6 +499,17 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
     return best;
   };
 
+  // How far (m) a hand lies beyond the reach of the shoulder of one side,
+  // the shoulder taken at its anthropometric place on this frame's torso.
+  const double reach =
+      body_.arm + (options_.hand_to_elbow_ratio > 0 ? options_.hand_to_elbow_ratio * body_.stature
+                                                    : body_.forearm);
+  auto beyond_reach = [&](const Vec3& h, bool right) {
+    const double half = options_.shoulder_half_width_ratio * body_.stature;
+    const Vec3 s = cur_.b + cur_.t2d * options_.shoulder_drop_ratio * body_.stature +
+                   cur_.l2r * (right ? half : -half);
+    return std::max(0.0, (h - s).norm() - options_.reach_slack * reach - 0.05);
+  };
   Vec3& hl = J(cur_.j, Joint::kHandL);
   Vec3& hr = J(cur_.j, Joint::kHandR);
   Vec3& el = J(cur_.j, Joint::kElbowL);
@@ -466,6 +550,14 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
         const bool r1 = is_right(h1);
         if (r0 != r1) zero_right = r0;
       }
+      // A hand beyond the arm's reach of its shoulder is on the other side
+      // (hands crossing, or the previous sides lost while the hands were
+      // joined): the assignment that keeps both within reach wins.
+      const double kept =
+          beyond_reach(zero_right ? h0 : h1, true) + beyond_reach(zero_right ? h1 : h0, false);
+      const double swapped =
+          beyond_reach(zero_right ? h1 : h0, true) + beyond_reach(zero_right ? h0 : h1, false);
+      if (swapped == 0 && kept > 0.1) zero_right = !zero_right;
     }
     hr = zero_right ? h0 : h1;
     hl = zero_right ? h1 : h0;
@@ -519,7 +611,8 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       seen_l = seen_r = true;
       out.hands = HandsCase::kJoined;
     } else {
-      const bool right = hand_distance(0, phr) < hand_distance(0, phl);
+      bool right = hand_distance(0, phr) < hand_distance(0, phl);
+      if (beyond_reach(h, !right) == 0 && beyond_reach(h, right) > 0.1) right = !right;
       (right ? hr : hl) = h;
       (right ? er : el) = elbow_from(set_b_, h);
       (right ? seen_r : seen_l) = true;
@@ -545,6 +638,64 @@ void Tracker::carry(Joint k, bool seen) {
 
 // ------------------------------------------------------------ shoulders ---
 
+bool Tracker::limb_voxel(const Vec3& p) const {
+  Eigen::Vector3i v;
+  return grid_.locate(p, &v) && limb_occ_.get(v.x(), v.y(), v.z());
+}
+
+Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
+                                         const Vec3& guess) const {
+  // The elbow lies on the circle where the sphere of radius L_arm about the
+  // shoulder meets the sphere of the forearm length about the hand.
+  const double la = body_.arm;
+  const double lf = options_.hand_to_elbow_ratio > 0 ? options_.hand_to_elbow_ratio * body_.stature
+                                                     : body_.forearm;
+  const double d = (hand - shoulder).norm();
+  const Vec3 u = unit_or(hand - shoulder, -Vec3::UnitZ());
+  if (d >= la + lf || d <= std::abs(la - lf)) {
+    return shoulder + u * (d >= la + lf ? la : la * d / std::max(la + lf, 1e-9));
+  }
+  const double a = (d * d + la * la - lf * lf) / (2 * d);
+  const double r = std::sqrt(std::max(0.0, la * la - a * a));
+  const Vec3 centre = shoulder + u * a;
+  const Vec3 e1 = orthogonal_unit(guess - centre, u, orthogonal_unit(cur_.b2f, u, Vec3::UnitX()));
+  const Vec3 nearest = centre + e1 * r;
+  const int n = options_.elbow_candidates;
+  if (!have_limb_occ_ || n <= 0) return nearest;
+  // Score each candidate by the limb voxels its two segments run through
+  // (the shoulder end lies in the torso, so the upper arm is sampled from
+  // its middle); keep the best, near-ties to the one nearest the guess.
+  const Vec3 e2 = u.cross(e1);
+  constexpr int kSamples = 6;
+  int best_score = -1;
+  std::array<int, 360> score{};
+  for (int k = 0; k < n; ++k) {
+    const double th = 2 * 3.14159265358979 * k / n;
+    const Vec3 e = centre + r * (std::cos(th) * e1 + std::sin(th) * e2);
+    int s = 0;
+    for (int i = 0; i < kSamples; ++i) {
+      const double t = static_cast<double>(i) / kSamples;
+      s += limb_voxel(e + (hand - e) * (0.8 * t)) ? 1 : 0;
+      s += limb_voxel(e + (shoulder - e) * (0.6 * t)) ? 1 : 0;
+    }
+    score[static_cast<std::size_t>(k)] = s;
+    best_score = std::max(best_score, s);
+  }
+  Vec3 best = nearest;
+  double best_d = std::numeric_limits<double>::max();
+  for (int k = 0; k < n; ++k) {
+    if (score[static_cast<std::size_t>(k)] < best_score - 1) continue;
+    const double th = 2 * 3.14159265358979 * k / n;
+    const Vec3 e = centre + r * (std::cos(th) * e1 + std::sin(th) * e2);
+    const double dd = (e - guess).squaredNorm();
+    if (dd < best_d) {
+      best_d = dd;
+      best = e;
+    }
+  }
+  return best;
+}
+
 void Tracker::fit_shoulders() {
   gather_sphere(cur_.b, body_.reach, set_a_);
   tmp_ids_.clear();
@@ -561,25 +712,10 @@ void Tracker::fit_shoulders() {
     // Where the shoulder sits on the torso frame (anthropometric prior).
     const Vec3 prior = cur_.b + cur_.t2d * drop + cur_.l2r * (right ? half : -half);
     if (options_.elbow_ik) {
-      // The elbow lies on the circle where the sphere of radius L_arm about
-      // the shoulder prior meets the sphere of the forearm length about the
-      // hand: keep the point of that circle nearest the forearm-axis elbow.
+      // The elbow on the circle of the two arm lengths about the shoulder
+      // prior and the hand, where the hull has the arm.
       const Vec3 h = J(cur_.j, right ? Joint::kHandR : Joint::kHandL);
-      const double la = body_.arm;
-      const double lf = options_.hand_to_elbow_ratio > 0
-                            ? options_.hand_to_elbow_ratio * body_.stature
-                            : body_.forearm;
-      const double d = (h - prior).norm();
-      const Vec3 u = unit_or(h - prior, -Vec3::UnitZ());
-      if (d >= la + lf || d <= std::abs(la - lf)) {
-        e = prior + u * (d >= la + lf ? la : la * d / std::max(la + lf, 1e-9));
-      } else {
-        const double a = (d * d + la * la - lf * lf) / (2 * d);
-        const double r = std::sqrt(std::max(0.0, la * la - a * a));
-        const Vec3 centre = prior + u * a;
-        const Vec3 off = orthogonal_unit(e - centre, u, cur_.b2f);
-        e = centre + off * r;
-      }
+      e = elbow_on_circle(prior, h, e);
       J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL) = e;
     }
     Vec3 target = prior;

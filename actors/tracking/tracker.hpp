@@ -57,6 +57,11 @@ struct TrackerOptions {
   // upper arm (L_arm from the shoulder prior) and the forearm (hand to elbow)
   // lengths; arms touching the torso or thighs bend the forearm axis.
   bool elbow_ik = true;
+  // Where on that circle: the point whose upper arm and forearm segments run
+  // through the most limb voxels (hull minus head and torso), sampled at
+  // elbow_candidates angles; near-ties go to the point nearest the
+  // forearm-axis elbow. Hull input only; 0 = the nearest point alone.
+  int elbow_candidates = 32;
 
   // Hips: the paper's thigh extremum pulled towards the hip joint on the
   // pelvis frame (CMU proportions) by this weight.
@@ -70,14 +75,33 @@ struct TrackerOptions {
   double min_head_fill = 0.5;
 
   // Iterative fits.
+  // D_b2f from the normal of the face shell (least-inertia axis of the face
+  // skin voxels, signed by the paper's centroid direction) rather than from
+  // the centroid direction alone.
+  bool face_normal = true;
+  // D_b2f from the torso's depth axis (its voxels' least spread across the
+  // torso axis) when the torso set is at least this much wider than deep
+  // (ratio of variances); the face direction gives its sign.
+  bool torso_depth_axis = true;
+  double torso_anisotropy = 1.2;
   double epsilon_head = 0.001;  // m: head sphere centre step that ends the fit
+  // rad: a head axis turning more than this from the previous frame's (from
+  // the vertical at initialisation) is noise; the previous one is kept.
+  double head_axis_max_step = 0.5;
   int head_max_iterations = 20;
   double epsilon_torso = 0.002;  // m: lower cap step (and axis-to-centroid distance) that ends it
   int torso_max_iterations = 20;
 
   // Sets and components.
-  int min_skin_component = 4;     // voxels: smaller skin components are noise
-  int min_component = 8;          // voxels: smaller shape components are noise
+  int min_skin_component = 2;    // voxels: smaller skin components are noise, at any grid
+  double min_skin_area = 10e-4;  // m^2: and those of fewer voxels than this area in voxel faces
+                                 // (4 voxels at 128^3 of the default volume, 2 at 64^3)
+  int min_component = 8;         // voxels: smaller shape components are noise
+  // fraction: a hand farther than this times (L_arm + hand-to-elbow) plus
+  // 5 cm from a shoulder's anthropometric place cannot be that side's hand.
+  // The sides swap only on a gross violation (10 cm beyond) that the other
+  // side resolves: the shoulder places lean on D_l2r, itself an estimate.
+  double reach_slack = 1.2;
   double join_distance = 0.12;    // m: both previous hands this close to one blob = joined hands
   double leg_max_distance = 0.3;  // m: voxels farther from every leg segment are not legs
 
@@ -173,8 +197,13 @@ class Tracker {
   bool estimate(bool init, PoseResult& out);
   bool fit_head(bool init, PoseResult& out);
   bool fit_torso(bool init, PoseResult& out);
+  Eigen::Vector3d face_direction(const Eigen::Vector3d& face_c, const Eigen::Vector3d& head_c,
+                                 const Eigen::Vector3d& axis, const Eigen::Vector3d& ref) const;
   bool fit_hands(bool init, PoseResult& out);
   void fit_shoulders();
+  Eigen::Vector3d elbow_on_circle(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& hand,
+                                  const Eigen::Vector3d& guess) const;
+  [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;
   void carry(Joint k, bool seen);
   bool fit_legs(bool init, PoseResult& out);
   bool bones_plausible() const;
@@ -203,8 +232,10 @@ class Tracker {
   Joints15 last_good_{};  // joints of the last tracked frame
   Face face_{};
   Face new_face_{};
-  double stature_now_ = 0;  // this frame's L_stat (m)
-  int face_comp_ = -1;      // the face's index in comps_ while hands are found
+  std::vector<Point3f> new_face_all_;  // this frame's face skin voxels
+  double stature_now_ = 0;             // this frame's L_stat (m)
+  std::size_t min_skin_voxels_ = 4;    // min_skin_component / min_skin_area on this grid
+  int face_comp_ = -1;                 // the face's index in comps_ while hands are found
   std::array<double, kBones.size()> bone_ref_{};
   OneEuroFilter filter_;
 
@@ -221,6 +252,8 @@ class Tracker {
   std::vector<std::uint32_t> set_a_, set_b_, set_c_, set_d_, set_e_;
   mutable std::vector<Point3f> tmp_pts_;
   std::vector<std::uint8_t> used_;
+  Occupancy limb_occ_;  // hull voxels left after the head and torso fits (elbow search)
+  bool have_limb_occ_ = false;
   std::vector<std::uint32_t> hand_skin_;  // skin positions of the hand candidates
   Components hand_comps_;
   std::array<std::vector<std::uint32_t>, 4> leg_sets_;  // thigh_l, calf_l, thigh_r, calf_r

@@ -293,6 +293,55 @@ TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
   EXPECT_LT(last.back_to_front.x(), -0.9);
 }
 
+TEST(Tracker, FindsTheElbowsOfBentArmsHangingAtTheSides) {
+  // Upper arms against the torso, forearms forward: the forearm sphere holds
+  // torso voxels, and the elbow must come from the two arm lengths and the
+  // limb voxels rather than from the forearm set's axis.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 20,
+      [](int i) {
+        PuppetParams p;
+        p.arm_abduction = {0.12, 0.12};
+        p.elbow_flexion = {ramp(i, 0, 10, 0.3, 1.3), ramp(i, 0, 10, 0.3, 1.3)};
+        return p;
+      },
+      &truth);
+  print_worst(rs, truth);
+  for (std::size_t i = 0; i < rs.size(); ++i) {
+    ASSERT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
+    for (Joint k : {Joint::kElbowL, Joint::kElbowR}) {
+      EXPECT_LT(joint_error(rs[i], truth[i], idx(k)), 0.05)
+          << "frame " << i << " " << describe(rs[i], truth[i]);
+    }
+  }
+}
+
+TEST(Tracker, KeepsItsFacingDirectionSteady) {
+  // D_b2f from the face shell and the torso's depth axis, its sign kept
+  // from frame to frame: within a few degrees of the truth on a still pose
+  // and through a quarter turn.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 40,
+      [](int i) {
+        PuppetParams p;
+        p.yaw = ramp(i, 10, 30, 0.0, kPi / 2);
+        return p;
+      },
+      &truth);
+  for (std::size_t i = 0; i < rs.size(); ++i) {
+    ASSERT_EQ(rs[i].state, TrackState::kTracking);
+    const Eigen::Vector3d f = truth[i].head_forward;
+    const double cosang = rs[i].back_to_front.normalized().dot(f);
+    EXPECT_GT(cosang, std::cos(10 * kPi / 180)) << "frame " << i;
+  }
+}
+
 TEST(Tracker, FlagsAnEmptyVolumeAndRecovers) {
   const GridSpec g = GridSpec::default_volume(64);
   Tracker tracker;
@@ -371,6 +420,14 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
   o = {};
   o.torso_radius_ratio = -1;
   EXPECT_THROW(Tracker{o}, Error);
+  for (auto bad : {+[](TrackerOptions& x) { x.min_skin_area = -1; },
+                   +[](TrackerOptions& x) { x.elbow_candidates = -1; },
+                   +[](TrackerOptions& x) { x.reach_slack = 0; },
+                   +[](TrackerOptions& x) { x.head_axis_max_step = 0; }}) {
+    o = {};
+    bad(o);
+    EXPECT_THROW(o.check(), Error);
+  }
 }
 
 }  // namespace

@@ -16,6 +16,8 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <functional>
+#include <initializer_list>
 #include <map>
 #include <memory>
 #include <string>
@@ -25,31 +27,49 @@ namespace hullcap {
 namespace {
 
 // Tracker options settable from the command line, by name.
-std::map<std::string, double*> option_table(TrackerOptions& o) {
-  return {{"head_radius_ratio", &o.head_radius_ratio},
-          {"torso_length_ratio", &o.torso_length_ratio},
-          {"torso_radius_ratio", &o.torso_radius_ratio},
-          {"forearm_ratio", &o.forearm_ratio},
-          {"arm_ratio", &o.arm_ratio},
-          {"thigh_ratio", &o.thigh_ratio},
-          {"calf_ratio", &o.calf_ratio},
-          {"reach_ratio", &o.reach_ratio},
-          {"head_joint_ratio", &o.head_joint_ratio},
-          {"pelvis_ratio", &o.pelvis_ratio},
-          {"hand_to_elbow_ratio", &o.hand_to_elbow_ratio},
-          {"ankle_height_ratio", &o.ankle_height_ratio},
-          {"foot_clear_ratio", &o.foot_clear_ratio},
-          {"shoulder_prior_weight", &o.shoulder_prior_weight},
-          {"shoulder_drop_ratio", &o.shoulder_drop_ratio},
-          {"shoulder_half_width_ratio", &o.shoulder_half_width_ratio},
-          {"min_head_fill", &o.min_head_fill},
-          {"hip_prior_weight", &o.hip_prior_weight},
-          {"hip_drop_ratio", &o.hip_drop_ratio},
-          {"hip_half_width_ratio", &o.hip_half_width_ratio}};
+std::map<std::string, std::function<void(double)>> option_table(TrackerOptions& o) {
+  std::map<std::string, std::function<void(double)>> t;
+  for (auto [name, field] : std::initializer_list<std::pair<const char*, double*>>{
+           {"head_radius_ratio", &o.head_radius_ratio},
+           {"torso_length_ratio", &o.torso_length_ratio},
+           {"torso_radius_ratio", &o.torso_radius_ratio},
+           {"forearm_ratio", &o.forearm_ratio},
+           {"arm_ratio", &o.arm_ratio},
+           {"thigh_ratio", &o.thigh_ratio},
+           {"calf_ratio", &o.calf_ratio},
+           {"reach_ratio", &o.reach_ratio},
+           {"head_joint_ratio", &o.head_joint_ratio},
+           {"pelvis_ratio", &o.pelvis_ratio},
+           {"hand_to_elbow_ratio", &o.hand_to_elbow_ratio},
+           {"ankle_height_ratio", &o.ankle_height_ratio},
+           {"foot_clear_ratio", &o.foot_clear_ratio},
+           {"shoulder_prior_weight", &o.shoulder_prior_weight},
+           {"shoulder_drop_ratio", &o.shoulder_drop_ratio},
+           {"shoulder_half_width_ratio", &o.shoulder_half_width_ratio},
+           {"min_head_fill", &o.min_head_fill},
+           {"hip_prior_weight", &o.hip_prior_weight},
+           {"hip_drop_ratio", &o.hip_drop_ratio},
+           {"hip_half_width_ratio", &o.hip_half_width_ratio},
+           {"min_skin_area", &o.min_skin_area},
+           {"reach_slack", &o.reach_slack},
+           {"torso_anisotropy", &o.torso_anisotropy},
+           {"head_axis_max_step", &o.head_axis_max_step}}) {
+    t[name] = [field](double v) { *field = v; };
+  }
+  for (auto [name, field] : std::initializer_list<std::pair<const char*, int*>>{
+           {"elbow_candidates", &o.elbow_candidates},
+           {"min_skin_component", &o.min_skin_component},
+           {"min_component", &o.min_component},
+           {"max_carry_frames", &o.max_carry_frames},
+           {"refine_frames", &o.refine_frames}}) {
+    t[name] = [field](double v) { *field = static_cast<int>(v); };
+  }
+  return t;
 }
 
 int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
-        const std::string& poses_file, const std::vector<std::string>& sets, bool hull) {
+        const std::string& poses_file, const std::vector<std::string>& sets, bool hull,
+        bool verbose) {
   TakeReader take(take_dir);
   if (!take.has_masks()) throw Error(take_dir + ": take has no masks/ (write it with --masks)");
   if (!take.has_truth()) throw Error(take_dir + ": take has no truth.jsonl");
@@ -62,7 +82,7 @@ int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
     if (eq == std::string::npos || table.count(s.substr(0, eq)) == 0) {
       throw Error("--set " + s + ": expected name=value with a known tracker option");
     }
-    *table[s.substr(0, eq)] = std::stod(s.substr(eq + 1));
+    table[s.substr(0, eq)](std::stod(s.substr(eq + 1)));
   }
   Tracker tracker(topt);
   CarveOptions copt;
@@ -98,7 +118,11 @@ int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
     p.joints = r.joints;
     p.tracked = r.tracked;
     poses.push_back(p);
-    if (r.state != TrackState::kTracking) {
+    if (verbose) {
+      std::fprintf(stderr, "frame %d: %s hands=%s b2f=(%+.2f %+.2f %+.2f) %s\n", f,
+                   std::string(to_string(r.state)).c_str(), std::string(to_string(r.hands)).c_str(),
+                   r.back_to_front.x(), r.back_to_front.y(), r.back_to_front.z(), r.reason);
+    } else if (r.state != TrackState::kTracking) {
       std::fprintf(stderr, "frame %d: %s (%s)\n", f, std::string(to_string(r.state)).c_str(),
                    r.reason);
     }
@@ -125,6 +149,7 @@ int main(int argc, char** argv) {
   int frames = 0;
   int skip = 0;
   bool surface = false;
+  bool verbose = false;
   std::string poses;
   std::vector<std::string> sets;
   app.add_option("--take", take, "studio take written with --masks")->required();
@@ -133,10 +158,11 @@ int main(int argc, char** argv) {
   app.add_option("--skip", skip, "frames excluded from the score at the start");
   app.add_option("--poses", poses, "also write poses.jsonl here");
   app.add_flag("--surface", surface, "active set = visible surface voxels (paper) not the hull");
+  app.add_flag("--verbose", verbose, "print every frame's state, hands case and D_b2f to stderr");
   app.add_option("--set", sets, "tracker option name=value (ratios of L_stat)");
   CLI11_PARSE(app, argc, argv);
   try {
-    return hullcap::run(take, grid, frames, skip, poses, sets, !surface);
+    return hullcap::run(take, grid, frames, skip, poses, sets, !surface, verbose);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hullcap-track-take: %s\n", e.what());
     return 1;
