@@ -1,76 +1,158 @@
 #include "actors/carving/mask_tiles.hpp"
 
+#include "actors/carving/carve_kernel.hpp"
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <cstring>
-#include <type_traits>
 
 namespace hullcap {
 
 namespace {
 
-// A tile row's pixels as one word: 4 or 8 bytes.
-using TileWord = MaskTiles::Word;
-static_assert(MaskTiles::kTileShift == 2 || MaskTiles::kTileShift == 3);
-constexpr TileWord kLow7 = static_cast<TileWord>(0x7f7f7f7f7f7f7f7fULL);
-constexpr TileWord kHigh = static_cast<TileWord>(0x8080808080808080ULL);
+constexpr int kTile = 1 << MaskTiles::kTileShift;
+static_assert(MaskTiles::kTileShift == 2, "tile bits are gathered from 4-pixel groups");
 
-// High bit of each byte set iff that byte is non-zero (no carries across bytes).
-inline TileWord nonzero_bytes(TileWord w) { return (((w & kLow7) + kLow7) | w) & kHigh; }
+// 32 pixels of a row as bits (bit i = pixel i non-zero), 8 bytes at a time:
+// the high bit of each byte is set iff the byte is non-zero (no carries
+// across bytes), then the eight high bits are gathered by one multiply.
+std::uint32_t pixel_bits_portable(const std::uint8_t* p, int n) {
+  std::uint8_t buf[32] = {};
+  std::memcpy(buf, p, static_cast<std::size_t>(n));
+  std::uint32_t bits = 0;
+  for (int b = 0; b < 4; ++b) {
+    std::uint64_t w;
+    std::memcpy(&w, buf + 8 * b, 8);
+    constexpr std::uint64_t kLow7 = 0x7f7f7f7f7f7f7f7fULL;
+    const std::uint64_t high = ((((w & kLow7) + kLow7) | w) & ~kLow7) >> 7;
+    bits |= static_cast<std::uint32_t>((high * 0x0102040810204080ULL) >> 56) << (8 * b);
+  }
+  return bits;
+}
+
+// Bits 0, 4, 8, ... 28 of x as 8 contiguous bits.
+std::uint32_t every_fourth_portable(std::uint32_t x) {
+  std::uint32_t r = 0;
+  for (int i = 0; i < 8; ++i) r |= ((x >> (4 * i)) & 1U) << i;
+  return r;
+}
+
+// A tile row's "any" and "full" bits from the pixel words of its rows.
+// `pixel` produces the pixel words of one image row, `gather` compresses
+// every fourth bit.
+template <typename PixelFn, typename GatherFn>
+[[gnu::always_inline]] inline void build_rows(const cv::Mat& mask, MaskTileView& v,
+                                              std::uint64_t* any, std::uint64_t* full,
+                                              std::uint32_t* pixels, PixelFn&& pixel,
+                                              GatherFn&& gather) {
+  const int w = v.width, h = v.height;
+  const int whole = w / 32;         // 32-pixel words wholly inside the row
+  const int tail = w - 32 * whole;  // pixels of the last, partial word
+  const std::uint32_t beyond = tail == 0 ? 0U : ~((std::uint32_t{1} << tail) - 1);
+  const auto pw = static_cast<std::size_t>(v.pixel_words);
+  const auto tw = static_cast<std::size_t>(v.tile_words);
+  for (int y = 0; y < h; ++y) {
+    const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
+    std::uint32_t* out = pixels + static_cast<std::size_t>(y) * pw;
+    pixel(row, whole, out);
+    if (tail != 0) out[whole] = pixel_bits_portable(row + 32 * whole, tail);
+  }
+  const int tiles_y = (h + kTile - 1) / kTile;
+  for (int ty = 0; ty < tiles_y; ++ty) {
+    std::uint64_t* a_row = any + static_cast<std::size_t>(ty) * tw;
+    std::uint64_t* f_row = full + static_cast<std::size_t>(ty) * tw;
+    std::fill(a_row, a_row + tw, 0);
+    std::fill(f_row, f_row + tw, 0);
+    const int y0 = ty * kTile, y1 = std::min(h, y0 + kTile);
+    for (int c = 0; c < v.pixel_words; ++c) {
+      std::uint32_t a = 0, f = ~std::uint32_t{0};
+      for (int y = y0; y < y1; ++y) {
+        const std::uint32_t p =
+            pixels[static_cast<std::size_t>(y) * pw + static_cast<std::size_t>(c)];
+        a |= p;
+        f &= p;
+      }
+      // Pixels past the right edge count as non-zero for "full": rectangle
+      // tests never reach them. Rows past the bottom were left out above.
+      if (c == whole) f |= beyond;
+      const std::uint32_t a4 = a | (a >> 1) | (a >> 2) | (a >> 3);
+      const std::uint32_t f4 = f & (f >> 1) & (f >> 2) & (f >> 3);
+      const int t = 8 * c;  // first tile of this pixel word
+      a_row[t >> 6] |= static_cast<std::uint64_t>(gather(a4)) << (t & 63);
+      f_row[t >> 6] |= static_cast<std::uint64_t>(gather(f4)) << (t & 63);
+    }
+  }
+}
+
+void pixel_row_portable(const std::uint8_t* row, int whole, std::uint32_t* out) {
+  for (int c = 0; c < whole; ++c) out[c] = pixel_bits_portable(row + 32 * c, 32);
+}
+
+void build_portable(const cv::Mat& mask, MaskTileView& v, std::uint64_t* any, std::uint64_t* full,
+                    std::uint32_t* pixels) {
+  build_rows(mask, v, any, full, pixels, pixel_row_portable, every_fourth_portable);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+[[gnu::target("avx2")]] inline void pixel_row_avx2(const std::uint8_t* row, int whole,
+                                                   std::uint32_t* out) {
+  const __m256i zero = _mm256_setzero_si256();
+  for (int c = 0; c < whole; ++c) {
+    const __m256i px = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + 32 * c));
+    out[c] = ~static_cast<std::uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi8(px, zero)));
+  }
+}
+
+[[gnu::target("bmi2")]] inline std::uint32_t every_fourth_bmi2(std::uint32_t x) {
+  return _pext_u32(x, 0x11111111U);
+}
+
+[[gnu::target("avx2,bmi2")]] void build_avx2(const cv::Mat& mask, MaskTileView& v,
+                                             std::uint64_t* any, std::uint64_t* full,
+                                             std::uint32_t* pixels) {
+  build_rows(mask, v, any, full, pixels, pixel_row_avx2, every_fourth_bmi2);
+}
+#endif
 
 }  // namespace
 
-void MaskTiles::build(const cv::Mat& mask) {
-  constexpr int kTile = 1 << kTileShift;
-  width_ = mask.cols;
-  height_ = mask.rows;
-  tiles_x_ = (width_ + kTile - 1) / kTile;
-  tiles_y_ = (height_ + kTile - 1) / kTile;
-  stride_ = tiles_x_ + 1;
-  const auto sat_size = static_cast<std::size_t>(stride_) * static_cast<std::size_t>(tiles_y_ + 1);
-  any_.assign(sat_size, 0);
-  full_.assign(sat_size, 0);
-  row_any_.resize(static_cast<std::size_t>(tiles_x_));
-  row_all_.resize(static_cast<std::size_t>(tiles_x_));
-  const int whole = width_ / kTile;  // tiles with all 8 columns inside the image
-  for (int ty = 0; ty < tiles_y_; ++ty) {
-    std::fill(row_any_.begin(), row_any_.end(), 0);
-    std::fill(row_all_.begin(), row_all_.end(), kHigh);
-    const int y_end = std::min(height_, (ty + 1) * kTile);
-    for (int y = ty * kTile; y < y_end; ++y) {
-      const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
-      for (int tx = 0; tx < whole; ++tx) {
-        TileWord w;
-        std::memcpy(&w, row + tx * kTile, sizeof(w));
-        const std::uint64_t nz = nonzero_bytes(w);
-        row_any_[static_cast<std::size_t>(tx)] |= nz;
-        row_all_[static_cast<std::size_t>(tx)] &= nz;
-      }
-      if (whole < tiles_x_) {
-        // Partial last tile: missing columns are zero for "any", non-zero for "all".
-        TileWord w_any = 0;
-        TileWord w_all = static_cast<TileWord>(~TileWord{0});
-        std::memcpy(&w_any, row + whole * kTile, static_cast<std::size_t>(width_ - whole * kTile));
-        std::memcpy(&w_all, row + whole * kTile, static_cast<std::size_t>(width_ - whole * kTile));
-        row_any_[static_cast<std::size_t>(whole)] |= nonzero_bytes(w_any);
-        row_all_[static_cast<std::size_t>(whole)] &= nonzero_bytes(w_all);
-      }
-    }
-    // Summed-area tables, one tile row at a time.
-    std::uint16_t run_any = 0;
-    std::uint16_t run_full = 0;
-    const std::size_t above = static_cast<std::size_t>(ty) * static_cast<std::size_t>(stride_);
-    const std::size_t here = above + static_cast<std::size_t>(stride_);
-    for (int tx = 0; tx < tiles_x_; ++tx) {
-      // 16-bit arithmetic that wraps around, on purpose (see MaskTiles::sum).
-      run_any = static_cast<std::uint16_t>(run_any + (row_any_[static_cast<std::size_t>(tx)] != 0));
-      run_full =
-          static_cast<std::uint16_t>(run_full + (row_all_[static_cast<std::size_t>(tx)] == kHigh));
-      any_[here + static_cast<std::size_t>(tx) + 1] =
-          static_cast<std::uint16_t>(any_[above + static_cast<std::size_t>(tx) + 1] + run_any);
-      full_[here + static_cast<std::size_t>(tx) + 1] =
-          static_cast<std::uint16_t>(full_[above + static_cast<std::size_t>(tx) + 1] + run_full);
-    }
+void MaskTiles::build(const cv::Mat& mask, bool portable) {
+  MaskTileView& v = view_;
+  v.width = mask.cols;
+  v.height = mask.rows;
+  const int tiles_x = (v.width + kTile - 1) / kTile;
+  const int tiles_y = (v.height + kTile - 1) / kTile;
+  v.tile_words = (tiles_x + 63) / 64;
+  v.pixel_words = (v.width + 31) / 32;
+  // A pixel word's eight tiles never straddle two tile words (8 divides 64).
+  const auto tile_size = static_cast<std::size_t>(v.tile_words) * static_cast<std::size_t>(tiles_y);
+  any_.resize(tile_size);
+  full_.resize(tile_size);
+  // One spare word after the last row: the kernels read pixel words in pairs.
+  pixels_.resize(static_cast<std::size_t>(v.pixel_words) * static_cast<std::size_t>(v.height) + 1);
+  pixels_.back() = 0;
+  v.any = any_.data();
+  v.full = full_.data();
+  v.pixels = pixels_.data();
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool have_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");
+  if (have_avx2 && !portable) {
+    build_avx2(mask, v, any_.data(), full_.data(), pixels_.data());
+    return;
   }
+#endif
+  build_portable(mask, v, any_.data(), full_.data(), pixels_.data());
+}
+
+bool MaskTiles::none(int x0, int y0, int x1, int y1) const {
+  return carve_kernel::portable::tiles_none(view_, x0, y0, x1, y1);
+}
+
+bool MaskTiles::all(int x0, int y0, int x1, int y1) const {
+  return carve_kernel::portable::tiles_all(view_, x0, y0, x1, y1);
 }
 
 }  // namespace hullcap

@@ -1,70 +1,58 @@
-// Per-frame summary of a silhouette mask for conservative rectangle tests:
-// the mask is cut into 4x4-pixel tiles and two summed-area tables count the
-// tiles that hold a non-zero pixel and the tiles that are wholly non-zero.
-// A rectangle test answers in O(1) and only ever errs towards "mixed".
+// Per-frame summary of a silhouette mask for the fast carver: one bit per
+// pixel (non-zero or not), and per 4x4-pixel tile an "any pixel non-zero" bit
+// and an "every pixel non-zero" bit, packed in rows of 64-bit words. Built in
+// one pass over the mask (AVX2 where the CPU has it); a rectangle test scans
+// the tile rows it covers and only ever errs towards "mixed".
 #pragma once
 
 #include <opencv2/core.hpp>
 
 #include <cstdint>
-#include <type_traits>
 #include <vector>
 
 namespace hullcap {
 
+// The built summary as plain pointers, for the carving kernels.
+struct MaskTileView {
+  const std::uint64_t* any =
+      nullptr;  // tiles_y rows of tile_words: bit = tile has a non-zero pixel
+  const std::uint64_t* full = nullptr;    // same layout: bit = every pixel of the tile is non-zero
+  const std::uint32_t* pixels = nullptr;  // height rows of pixel_words: bit = pixel non-zero
+  int tile_words = 0;                     // 64-bit words per tile row
+  int pixel_words = 0;                    // 32-bit words per pixel row
+  int width = 0;                          // pixels
+  int height = 0;                         // pixels
+};
+
 class MaskTiles {
  public:
-  static constexpr int kTileShift = 2;  // log2 of the tile side (pixels): 4 or 8
-  // A tile row's pixels as one machine word.
-  using Word = std::conditional_t<kTileShift == 2, std::uint32_t, std::uint64_t>;
+  static constexpr int kTileShift = 2;  // log2 of the tile side (pixels)
 
-  // Rebuilds the tables from a CV_8UC1 mask; reuses its storage.
-  void build(const cv::Mat& mask);
-  [[nodiscard]] int width() const { return width_; }
-  [[nodiscard]] int height() const { return height_; }
+  // Rebuilds the summary from a CV_8UC1 mask; reuses its storage. portable:
+  // use the scalar path even where AVX2 is available (tests compare them).
+  void build(const cv::Mat& mask, bool portable = false);
+  [[nodiscard]] int width() const { return view_.width; }
+  [[nodiscard]] int height() const { return view_.height; }
+  [[nodiscard]] const MaskTileView& view() const { return view_; }
   // Rectangle [x0, x1] x [y0, y1] in pixels, inclusive, inside the image.
   // none(): true only if every pixel of it is zero.
-  [[nodiscard]] bool none(int x0, int y0, int x1, int y1) const {
-    const int tiles = tile_count(x0, y0, x1, y1);
-    return tiles < kMaxExactTiles && sum(any_, x0, y0, x1, y1) == 0;
-  }
+  [[nodiscard]] bool none(int x0, int y0, int x1, int y1) const;
   // all(): true only if every pixel of it is non-zero.
-  [[nodiscard]] bool all(int x0, int y0, int x1, int y1) const {
-    const int tiles = tile_count(x0, y0, x1, y1);
-    return tiles < kMaxExactTiles && sum(full_, x0, y0, x1, y1) == tiles;
+  [[nodiscard]] bool all(int x0, int y0, int x1, int y1) const;
+  // The pixel bit (tests).
+  [[nodiscard]] bool pixel(int x, int y) const {
+    return ((view_
+                 .pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(view_.pixel_words) +
+                         static_cast<std::size_t>(x >> 5)] >>
+             (x & 31)) &
+            1U) != 0;
   }
 
  private:
-  // The tables hold 16-bit counts that wrap around (half the cache of 32-bit
-  // ones): a rectangle's sum is exact modulo 2^16, so rectangles of 2^16 tiles
-  // or more are never decided (answered "mixed", which is always safe).
-  static constexpr int kMaxExactTiles = 1 << 16;
-
-  [[nodiscard]] static int tile_count(int x0, int y0, int x1, int y1) {
-    return ((x1 >> kTileShift) - (x0 >> kTileShift) + 1) *
-           ((y1 >> kTileShift) - (y0 >> kTileShift) + 1);
-  }
-  [[nodiscard]] int sum(const std::vector<std::uint16_t>& sat, int x0, int y0, int x1,
-                        int y1) const {
-    const int tx0 = x0 >> kTileShift, tx1 = (x1 >> kTileShift) + 1;
-    const int ty0 = y0 >> kTileShift, ty1 = (y1 >> kTileShift) + 1;
-    const auto at = [&](int tx, int ty) {
-      return sat[static_cast<std::size_t>(ty) * static_cast<std::size_t>(stride_) +
-                 static_cast<std::size_t>(tx)];
-    };
-    return static_cast<std::uint16_t>(at(tx1, ty1) - at(tx0, ty1) - at(tx1, ty0) + at(tx0, ty0));
-  }
-
-  int width_ = 0;
-  int height_ = 0;
-  int tiles_x_ = 0;
-  int tiles_y_ = 0;
-  int stride_ = 0;                   // tiles_x_ + 1
-  std::vector<std::uint16_t> any_;   // SAT of "tile has a non-zero pixel", (tiles_y_+1) x stride_
-  std::vector<std::uint16_t> full_;  // SAT of "tile is wholly non-zero" (pixels past the image
-                                     // edge count as non-zero: rectangles never reach them)
-  std::vector<Word> row_any_;        // per tile of the current tile row: OR of its pixel words
-  std::vector<Word> row_all_;        // per tile: AND of its pixel words
+  MaskTileView view_;
+  std::vector<std::uint64_t> any_;
+  std::vector<std::uint64_t> full_;
+  std::vector<std::uint32_t> pixels_;
 };
 
 }  // namespace hullcap

@@ -3,8 +3,10 @@
 #include "actors/carving/carver.hpp"
 #include "actors/carving/cpu_carver.hpp"
 #include "actors/carving/edge_distance.hpp"
+#include "actors/carving/gold_carver.hpp"
 #include "actors/carving/mask_tiles.hpp"
 #include "actors/carving/synthetic.hpp"
+#include "tests/carving/random_scenes.hpp"
 
 #include <gtest/gtest.h>
 
@@ -100,17 +102,52 @@ TEST(MaskTiles, ConservativeAgainstBruteForce) {
   }
 }
 
-TEST(MaskTiles, RectanglesTooLargeForSixteenBitCountsStayMixed) {
-  // 2048 x 1024 pixels = 512 x 256 = 2^17 tiles: whole-image sums wrap.
+TEST(MaskTiles, LargeRectanglesAreDecidedExactly) {
+  // Tile bits have no count to overflow: whole images of any size decide.
   for (int value : {0, 255}) {
-    const cv::Mat m(1024, 2048, CV_8UC1, cv::Scalar(value));
+    const cv::Mat m(1024, 2050, CV_8UC1, cv::Scalar(value));
     MaskTiles t;
     t.build(m);
-    EXPECT_FALSE(t.none(0, 0, 2047, 1023));
-    EXPECT_FALSE(t.all(0, 0, 2047, 1023));
-    EXPECT_EQ(t.none(0, 0, 1023, 511), value == 0);  // 2^15 tiles: exact
-    EXPECT_EQ(t.all(0, 0, 1023, 511), value != 0);
-    EXPECT_EQ(t.none(100, 200, 1900, 1000), false);  // over 2^16 tiles
+    EXPECT_EQ(t.none(0, 0, 2049, 1023), value == 0);
+    EXPECT_EQ(t.all(0, 0, 2049, 1023), value != 0);
+    EXPECT_EQ(t.none(100, 200, 1900, 1000), value == 0);
+    EXPECT_EQ(t.all(100, 200, 1900, 1000), value != 0);
+  }
+  cv::Mat m(1024, 2050, CV_8UC1, cv::Scalar(255));
+  m.at<std::uint8_t>(777, 1999) = 0;
+  MaskTiles t;
+  t.build(m);
+  EXPECT_FALSE(t.all(0, 0, 2049, 1023));
+  EXPECT_TRUE(t.all(0, 0, 1995, 1023));
+  EXPECT_FALSE(t.none(0, 0, 2049, 1023));
+}
+
+TEST(MaskTiles, PortableAndSimdBuildsAgree) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int w = 1 + static_cast<int>(rng() % 300), h = 1 + static_cast<int>(rng() % 40);
+    cv::Mat m(h, w, CV_8UC1);
+    cv::randu(m, 0, 3);  // about a third zero
+    if (trial % 3 == 0) m.setTo(0, m == 1);
+    MaskTiles simd, portable;
+    simd.build(m);
+    portable.build(m, /*portable=*/true);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        ASSERT_EQ(portable.pixel(x, y), m.at<std::uint8_t>(y, x) != 0) << x << "," << y;
+        ASSERT_EQ(simd.pixel(x, y), portable.pixel(x, y)) << x << "," << y;
+      }
+    }
+    for (int q = 0; q < 200; ++q) {
+      int x0 = static_cast<int>(rng() % static_cast<unsigned>(w)),
+          x1 = static_cast<int>(rng() % static_cast<unsigned>(w));
+      int y0 = static_cast<int>(rng() % static_cast<unsigned>(h)),
+          y1 = static_cast<int>(rng() % static_cast<unsigned>(h));
+      if (x0 > x1) std::swap(x0, x1);
+      if (y0 > y1) std::swap(y0, y1);
+      ASSERT_EQ(simd.none(x0, y0, x1, y1), portable.none(x0, y0, x1, y1));
+      ASSERT_EQ(simd.all(x0, y0, x1, y1), portable.all(x0, y0, x1, y1));
+    }
   }
 }
 
@@ -164,6 +201,82 @@ TEST(CpuCarver, CostFollowsTheSurfaceNotTheVolume) {
   // Voxel-camera tests at the leaves are a small fraction of voxels x cameras.
   EXPECT_LT(s.leaf_tests, o.grid.count() / 10) << "leaf tests " << s.leaf_tests;
   EXPECT_LT(s.exact_tests, s.leaf_tests / 100 + 10);
+}
+
+// Every kernel (portable, AVX2 where the CPU has it), on one thread and on
+// the TBB arena, against gold on random rigs with distortion and skew.
+TEST(CpuCarver, EveryKernelAndThreadingMatchesGold) {
+  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
+  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
+  std::mt19937 rng(99);
+  std::uniform_int_distribution<int> dim(5, 70);
+  std::uniform_int_distribution<int> cams(1, 5);
+  for (int trial = 0; trial < 10; ++trial) {
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    // Some grids a multiple of 64 wide (words owned by one work item), most not.
+    const int nx = trial % 3 == 0 ? 64 : dim(rng);
+    const GridSpec grid = GridSpec::box({-0.3, -0.5, 0.1}, {0.4, 0.2, 0.9}, nx, dim(rng), dim(rng));
+    const Rig rig = testing::random_rig(grid, rng, cams(rng));
+    const auto masks = testing::random_masks(rig, rng);
+    CarveOptions o;
+    o.grid = grid;
+    Occupancy want;
+    GoldCarver(o).carve(rig, masks, want);
+    for (const CpuKernel k : kernels) {
+      for (const int threads : {0, 1, 2}) {
+        o.threads = threads;
+        CpuCarver carver(o, k);
+        Occupancy got;
+        carver.carve(rig, masks, got);
+        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
+      }
+    }
+  }
+}
+
+// Voxel centres that project exactly onto pixel-rounding boundaries (u + 0.5
+// an integer) in a camera looking straight down the z axis: the fast
+// arithmetic cannot decide them, gold's arithmetic must, and the result is
+// still gold's.
+TEST(CpuCarver, CentresOnRoundingBoundariesFallBackToGoldArithmetic) {
+  Camera cam;
+  cam.name = "axis";
+  cam.width = 96;
+  cam.height = 80;
+  // Voxels of 1/32 m at depth 2 m with f = 64 px: 1 px per voxel. Centres
+  // x = (2i - 31) / 64 m (exact in binary) give u = i - 15.5 + cx, so with
+  // cx = 47 every u + 0.5 is an integer: a rounding boundary (same for v).
+  cam.K << 64.0, 0.0, 47.0, 0.0, 64.0, 39.0, 0.0, 0.0, 1.0;
+  cam.t = Eigen::Vector3d(0, 0, 2.0);
+  Rig rig;
+  rig.cameras.push_back(cam);
+  const GridSpec grid = GridSpec::box({-0.5, -0.5, -1.0 / 64}, {0.5, 0.5, 1.0 / 64}, 32, 32, 1);
+  std::mt19937 rng(5);
+  const auto masks = testing::random_masks(rig, rng);
+  CarveOptions o;
+  o.grid = grid;
+  Occupancy want;
+  GoldCarver(o).carve(rig, masks, want);
+  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
+  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
+  for (const CpuKernel k : kernels) {
+    CpuCarver carver(o, k);
+    Occupancy got;
+    carver.carve(rig, masks, got);
+    EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k);
+    EXPECT_GT(carver.last_stats().exact_tests, 0) << "kernel " << static_cast<int>(k);
+  }
+}
+
+TEST(CpuCarver, Avx2RequestedWithoutAvx2IsAnError) {
+  if (CpuCarver::avx2_available()) {
+    CarveOptions o;
+    o.grid = GridSpec::default_volume(8);
+    EXPECT_EQ(CpuCarver(o).kernel(), CpuKernel::kAvx2);
+    GTEST_SKIP() << "this CPU has AVX2";
+  }
+  CarveOptions o;
+  EXPECT_THROW(CpuCarver(o, CpuKernel::kAvx2), Error);
 }
 
 }  // namespace

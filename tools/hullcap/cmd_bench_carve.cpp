@@ -1,6 +1,7 @@
 // `hullcap bench carve`: reconstructions per second of a carving backend on a
 // standing person's synthetic silhouettes, with gold's rate from the same run.
 #include "actors/carving/carver.hpp"
+#include "actors/carving/cpu_carver.hpp"
 #include "actors/carving/synthetic.hpp"
 #include "actors/visibility/visibility.hpp"
 #include "runtime/core/clock.hpp"
@@ -101,6 +102,12 @@ int run_bench(const BenchCarveArgs& a) {
              a.parallel_frames > 1 ? fmt::format(", {} frames in flight on single-threaded carvers",
                                                  a.parallel_frames)
                                    : std::string());
+  if (const auto* cpu = dynamic_cast<const CpuCarver*>(carver.get())) {
+    const CpuCarver::Stats st = cpu->last_stats();
+    fmt::print("cpu kernel: {}; octree nodes {}, leaf centre tests {}, exact (gold) tests {}\n",
+               cpu->kernel() == CpuKernel::kAvx2 ? "avx2" : "portable", st.nodes, st.leaf_tests,
+               st.exact_tests);
+  }
   if (o.backend != CarveBackend::kGold && a.gold_seconds > 0) {
     CarveOptions go = o;
     go.backend = CarveBackend::kGold;

@@ -1,0 +1,609 @@
+// The fast carver's kernel body (see carve_kernel.hpp). Included once per
+// instruction set by cpu_carver_portable.cpp and cpu_carver_avx2.cpp, each
+// defining HULLCAP_CARVE_ISA (the namespace) and HULLCAP_CARVE_AVX2 (0 or 1).
+// Everything here has internal linkage or lives in that namespace, so the two
+// builds never share a compiled function.
+//
+// Octree: a node is the box of voxel centres [x0, x1) x [y0, y1) x [z0, z1).
+// Per active camera its centres are bounded in the image (interval arithmetic
+// through the lens distortion) and tested against the tile summary: wholly
+// outside -> carved; wholly inside -> the camera is dropped for the subtree;
+// otherwise recurse. Leaves (4^3) project every centre with the fast affine
+// arithmetic; a projection within kRoundingEps px of a pixel-rounding
+// boundary (or behind / far off the camera axis) is decided by gold's
+// arithmetic, so the result is bit-identical to GoldCarver.
+#if !defined(HULLCAP_CARVE_ISA) || !defined(HULLCAP_CARVE_AVX2)
+#error "define HULLCAP_CARVE_ISA and HULLCAP_CARVE_AVX2 before including carve_kernel.inl"
+#endif
+
+#include "actors/carving/carve_kernel.hpp"
+
+#include <atomic>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+
+#if HULLCAP_CARVE_AVX2
+#include <immintrin.h>
+#endif
+
+namespace hullcap::carve_kernel::HULLCAP_CARVE_ISA {
+
+namespace {
+
+// Leaves are blocks of at most kLeaf^3 voxels, tested voxel by voxel.
+constexpr int kLeaf = 4;
+// A camera-space depth at or below this goes to gold's arithmetic (gold
+// rejects z <= 1e-9); a box whose corners reach it is never decided whole.
+constexpr double kMinDepth = 1e-6;
+// A leaf projection this close to a rounding boundary (pixels) is recomputed
+// exactly. The fast and gold arithmetics differ by ~1e-12 px.
+constexpr double kRoundingEps = 1e-7;
+// Beyond this squared normalised radius the distortion polynomial can amplify
+// rounding, so leaves use gold's arithmetic there.
+constexpr double kMaxFastR2 = 4.0;
+
+// std::min / std::max are templates: instantiated here they could be merged
+// with the other build's copy at link time. These have internal linkage.
+inline double dmin(double a, double b) { return b < a ? b : a; }
+inline double dmax(double a, double b) { return a < b ? b : a; }
+inline int imin(int a, int b) { return b < a ? b : a; }
+
+struct Interval {
+  double lo;
+  double hi;
+};
+
+Interval operator+(Interval a, Interval b) { return {a.lo + b.lo, a.hi + b.hi}; }
+Interval operator*(Interval a, Interval b) {
+  const double p0 = a.lo * b.lo, p1 = a.lo * b.hi, p2 = a.hi * b.lo, p3 = a.hi * b.hi;
+  return {dmin(dmin(p0, p1), dmin(p2, p3)), dmax(dmax(p0, p1), dmax(p2, p3))};
+}
+Interval scale(double k, Interval a) {
+  return k >= 0 ? Interval{k * a.lo, k * a.hi} : Interval{k * a.hi, k * a.lo};
+}
+Interval square(Interval a) {
+  const double l = a.lo * a.lo, h = a.hi * a.hi;
+  if (a.lo <= 0 && a.hi >= 0) return {0.0, dmax(l, h)};
+  return {dmin(l, h), dmax(l, h)};
+}
+
+// True if a bit of [a, b] (inclusive) of the bit row is set.
+inline bool any_bit(const std::uint64_t* row, int a, int b) {
+  const int wa = a >> 6, wb = b >> 6;
+  const std::uint64_t lo = ~std::uint64_t{0} << (a & 63);
+  const std::uint64_t hi = ~std::uint64_t{0} >> (63 - (b & 63));
+  if (wa == wb) return (row[wa] & lo & hi) != 0;
+  if ((row[wa] & lo) != 0) return true;
+  for (int w = wa + 1; w < wb; ++w) {
+    if (row[w] != 0) return true;
+  }
+  return (row[wb] & hi) != 0;
+}
+
+// True if every bit of [a, b] (inclusive) of the bit row is set.
+inline bool all_bits(const std::uint64_t* row, int a, int b) {
+  const int wa = a >> 6, wb = b >> 6;
+  const std::uint64_t lo = ~std::uint64_t{0} << (a & 63);
+  const std::uint64_t hi = ~std::uint64_t{0} >> (63 - (b & 63));
+  if (wa == wb) return (~row[wa] & lo & hi) == 0;
+  if ((~row[wa] & lo) != 0) return false;
+  for (int w = wa + 1; w < wb; ++w) {
+    if (row[w] != ~std::uint64_t{0}) return false;
+  }
+  return (~row[wb] & hi) == 0;
+}
+
+inline bool none_in(const MaskTileView& t, int x0, int y0, int x1, int y1) {
+  const int tx0 = x0 >> MaskTiles::kTileShift, tx1 = x1 >> MaskTiles::kTileShift;
+  const int ty0 = y0 >> MaskTiles::kTileShift, ty1 = y1 >> MaskTiles::kTileShift;
+  const auto stride = static_cast<std::size_t>(t.tile_words);
+  for (int ty = ty0; ty <= ty1; ++ty) {
+    if (any_bit(t.any + static_cast<std::size_t>(ty) * stride, tx0, tx1)) return false;
+  }
+  return true;
+}
+
+inline bool all_in(const MaskTileView& t, int x0, int y0, int x1, int y1) {
+  const int tx0 = x0 >> MaskTiles::kTileShift, tx1 = x1 >> MaskTiles::kTileShift;
+  const int ty0 = y0 >> MaskTiles::kTileShift, ty1 = y1 >> MaskTiles::kTileShift;
+  const auto stride = static_cast<std::size_t>(t.tile_words);
+  for (int ty = ty0; ty <= ty1; ++ty) {
+    if (!all_bits(t.full + static_cast<std::size_t>(ty) * stride, tx0, tx1)) return false;
+  }
+  return true;
+}
+
+// Pixel-exact tests of a rectangle at most 32 pixels wide: per row, its
+// bits out of two consecutive pixel words (the pixel rows are padded by one
+// word, so the second read never leaves the buffer).
+inline std::uint64_t pixel_row_bits(const MaskTileView& t, int x0, int y, int n) {
+  const std::uint32_t* p = t.pixels +
+                           static_cast<std::size_t>(y) * static_cast<std::size_t>(t.pixel_words) +
+                           static_cast<std::size_t>(x0 >> 5);
+  const std::uint64_t w = std::uint64_t{p[0]} | (std::uint64_t{p[1]} << 32);
+  return (w >> (x0 & 31)) & ((std::uint64_t{1} << n) - 1);
+}
+
+inline bool pixels_none(const MaskTileView& t, int x0, int y0, int x1, int y1) {
+  const int n = x1 - x0 + 1;
+  for (int y = y0; y <= y1; ++y) {
+    if (pixel_row_bits(t, x0, y, n) != 0) return false;
+  }
+  return true;
+}
+
+inline bool pixels_all(const MaskTileView& t, int x0, int y0, int x1, int y1) {
+  const int n = x1 - x0 + 1;
+  const std::uint64_t want = (std::uint64_t{1} << n) - 1;
+  for (int y = y0; y <= y1; ++y) {
+    if (pixel_row_bits(t, x0, y, n) != want) return false;
+  }
+  return true;
+}
+
+// Rectangles this small (pixels) are tested pixel by pixel, larger ones
+// tile by tile.
+constexpr int kPixelExactWidth = 32;
+constexpr int kPixelExactHeight = 24;
+
+enum class Verdict { kOutside, kInside, kMixed };
+
+// Bounds, in camera p's image, the round-half-up pixels of every voxel centre
+// of [vx0, vx1] x [vy0, vy1] x [vz0, vz1] (inclusive) and classifies the box
+// against the mask summary.
+Verdict classify(const CamParams& p, const MaskTileView& tiles, int vx0, int vy0, int vz0, int vx1,
+                 int vy1, int vz1) {
+  // Camera-space corners of the box.
+  double base[3], ex[3], ey[3], ez[3];
+  for (std::size_t i = 0; i < 3; ++i) {
+    base[i] = p.origin[i] + vx0 * p.step_x[i] + vy0 * p.step_y[i] + vz0 * p.step_z[i];
+    ex[i] = (vx1 - vx0) * p.step_x[i];
+    ey[i] = (vy1 - vy0) * p.step_y[i];
+    ez[i] = (vz1 - vz0) * p.step_z[i];
+  }
+#if HULLCAP_CARVE_AVX2
+  // The 8 corners in two registers: lanes = corners 0-3 (z0) and 4-7 (z1).
+  const __m256d fx = _mm256_set_pd(1.0, 0.0, 1.0, 0.0), fy = _mm256_set_pd(1.0, 1.0, 0.0, 0.0);
+  const auto corners = [&](std::size_t i, __m256d& lo, __m256d& hi) {
+    lo = _mm256_add_pd(_mm256_set1_pd(base[i]),
+                       _mm256_add_pd(_mm256_mul_pd(fx, _mm256_set1_pd(ex[i])),
+                                     _mm256_mul_pd(fy, _mm256_set1_pd(ey[i]))));
+    hi = _mm256_add_pd(lo, _mm256_set1_pd(ez[i]));
+  };
+  __m256d cx0, cx1, cy0, cy1, cz0, cz1;
+  corners(0, cx0, cx1);
+  corners(1, cy0, cy1);
+  corners(2, cz0, cz1);
+  const __m256d min_depth = _mm256_set1_pd(kMinDepth);
+  // Depth is linear over the box: all corners in front => the whole box is.
+  if (_mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(cz0, min_depth, _CMP_GT_OQ),
+                                       _mm256_cmp_pd(cz1, min_depth, _CMP_GT_OQ))) != 0xF) {
+    return Verdict::kMixed;
+  }
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d inv0 = _mm256_div_pd(one, cz0), inv1 = _mm256_div_pd(one, cz1);
+  const __m256d xn0 = _mm256_mul_pd(cx0, inv0), xn1 = _mm256_mul_pd(cx1, inv1);
+  const __m256d yn0 = _mm256_mul_pd(cy0, inv0), yn1 = _mm256_mul_pd(cy1, inv1);
+  const auto hmin = [](__m256d a, __m256d b) {
+    const __m256d m = _mm256_min_pd(a, b);
+    const __m128d h = _mm_min_pd(_mm256_castpd256_pd128(m), _mm256_extractf128_pd(m, 1));
+    return _mm_cvtsd_f64(_mm_min_sd(h, _mm_unpackhi_pd(h, h)));
+  };
+  const auto hmax = [](__m256d a, __m256d b) {
+    const __m256d m = _mm256_max_pd(a, b);
+    const __m128d h = _mm_max_pd(_mm256_castpd256_pd128(m), _mm256_extractf128_pd(m, 1));
+    return _mm_cvtsd_f64(_mm_max_sd(h, _mm_unpackhi_pd(h, h)));
+  };
+  const double xmin = hmin(xn0, xn1), xmax = hmax(xn0, xn1);
+  const double ymin = hmin(yn0, yn1), ymax = hmax(yn0, yn1);
+#else
+  double czs[8], xs[8], ys[8];
+  bool behind = false;
+  for (int c = 0; c < 8; ++c) {
+    const double fx = (c & 1) != 0 ? 1.0 : 0.0, fy = (c & 2) != 0 ? 1.0 : 0.0,
+                 fz = (c & 4) != 0 ? 1.0 : 0.0;
+    czs[c] = base[2] + fx * ex[2] + fy * ey[2] + fz * ez[2];
+    xs[c] = base[0] + fx * ex[0] + fy * ey[0] + fz * ez[0];
+    ys[c] = base[1] + fx * ex[1] + fy * ey[1] + fz * ez[1];
+    behind |= !(czs[c] > kMinDepth);
+  }
+  // Depth is linear over the box: all corners in front => the whole box is.
+  if (behind) return Verdict::kMixed;
+  double xmin = xs[0] / czs[0], xmax = xmin, ymin = ys[0] / czs[0], ymax = ymin;
+  for (int c = 1; c < 8; ++c) {
+    const double inv = 1.0 / czs[c];
+    const double xn = xs[c] * inv, yn = ys[c] * inv;
+    xmin = dmin(xmin, xn);
+    xmax = dmax(xmax, xn);
+    ymin = dmin(ymin, yn);
+    ymax = dmax(ymax, yn);
+  }
+#endif
+  // A box in front of the camera projects to the convex hull of its corners,
+  // so [xmin, xmax] x [ymin, ymax] bounds the normalised coordinates.
+  Interval x{xmin, xmax};
+  Interval y{ymin, ymax};
+  if (p.distorted) {
+    const Interval x2 = square(x), y2 = square(y);
+    const Interval r2 = x2 + y2;
+    const Interval radial =
+        Interval{1.0, 1.0} +
+        r2 * (Interval{p.k1, p.k1} + r2 * (Interval{p.k2, p.k2} + scale(p.k3, r2)));
+    const Interval xy = x * y;
+    const Interval xd = x * radial + scale(2.0 * p.p1, xy) + scale(p.p2, r2 + scale(2.0, x2));
+    const Interval yd = y * radial + scale(p.p1, r2 + scale(2.0, y2)) + scale(2.0 * p.p2, xy);
+    x = xd;
+    y = yd;
+  }
+  Interval u = scale(p.fx, x) + scale(p.skew, y) + Interval{p.cx, p.cx};
+  Interval v = scale(p.fy, y) + Interval{p.cy, p.cy};
+  // Pad for the rounding differences between this bound and gold's
+  // arithmetic, and shift by the half pixel of round-half-up.
+  const auto pad = [](Interval& i) {
+    const double e = 1e-6 + 1e-9 * dmax(i.lo < 0 ? -i.lo : i.lo, i.hi < 0 ? -i.hi : i.hi);
+    i.lo = i.lo - e + 0.5;
+    i.hi = i.hi + e + 0.5;
+  };
+  pad(u);
+  pad(v);
+  // Pixel columns floor(u.lo) .. floor(u.hi); the comparisons below need no
+  // floor, and truncation equals floor on the non-negative values converted.
+  // The negated tests send NaN to "outside" as well.
+  if (!(u.hi >= 0.0 && v.hi >= 0.0 && u.lo < p.width && v.lo < p.height)) {
+    return Verdict::kOutside;
+  }
+  const bool in_image = u.lo >= 0.0 && v.lo >= 0.0 && u.hi < p.width && v.hi < p.height;
+  const int x0 = u.lo < 0.0 ? 0 : static_cast<int>(u.lo);
+  const int y0 = v.lo < 0.0 ? 0 : static_cast<int>(v.lo);
+  const int x1 = u.hi >= p.width ? p.width - 1 : static_cast<int>(u.hi);
+  const int y1 = v.hi >= p.height ? p.height - 1 : static_cast<int>(v.hi);
+  // Pixels outside the image carve, so only the part inside has to be empty.
+  if (x1 - x0 < kPixelExactWidth && y1 - y0 < kPixelExactHeight) {
+    if (pixels_none(tiles, x0, y0, x1, y1)) return Verdict::kOutside;
+    if (in_image && pixels_all(tiles, x0, y0, x1, y1)) return Verdict::kInside;
+    return Verdict::kMixed;
+  }
+  if (none_in(tiles, x0, y0, x1, y1)) return Verdict::kOutside;
+  if (in_image && all_in(tiles, x0, y0, x1, y1)) return Verdict::kInside;
+  return Verdict::kMixed;
+}
+
+// Fast-path verdicts for the kLeaf voxels of a row in one camera: bit i of
+// keep = centre i lands on a non-zero mask pixel; bit i of doubt = the fast
+// arithmetic cannot be trusted for it and gold decides.
+struct RowVerdict {
+  std::uint32_t keep;
+  std::uint32_t doubt;
+};
+
+#if HULLCAP_CARVE_AVX2
+
+// One camera's constants, broadcast once per leaf.
+struct RowConsts {
+  __m256d lx, ly, lz;  // lane * step_x, metres
+  __m256d fx, skew, cxh, fy, cyh;
+  __m256d k1, k2, k3, p1, p2, p1x2, p2x2;
+  __m256d w, h, wp1, hp1;
+  __m128i pixel_words;
+  const std::uint32_t* pixels;
+};
+
+RowConsts row_consts(const CamParams& p, const MaskTileView& t) {
+  RowConsts k;
+  const __m256d lane = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+  k.lx = _mm256_mul_pd(lane, _mm256_set1_pd(p.step_x[0]));
+  k.ly = _mm256_mul_pd(lane, _mm256_set1_pd(p.step_x[1]));
+  k.lz = _mm256_mul_pd(lane, _mm256_set1_pd(p.step_x[2]));
+  k.fx = _mm256_set1_pd(p.fx);
+  k.skew = _mm256_set1_pd(p.skew);
+  k.cxh = _mm256_set1_pd(p.cx + 0.5);
+  k.fy = _mm256_set1_pd(p.fy);
+  k.cyh = _mm256_set1_pd(p.cy + 0.5);
+  k.k1 = _mm256_set1_pd(p.k1);
+  k.k2 = _mm256_set1_pd(p.k2);
+  k.k3 = _mm256_set1_pd(p.k3);
+  k.p1 = _mm256_set1_pd(p.p1);
+  k.p2 = _mm256_set1_pd(p.p2);
+  k.p1x2 = _mm256_set1_pd(2.0 * p.p1);
+  k.p2x2 = _mm256_set1_pd(2.0 * p.p2);
+  k.w = _mm256_set1_pd(p.width);
+  k.h = _mm256_set1_pd(p.height);
+  k.wp1 = _mm256_set1_pd(p.width + 1.0);
+  k.hp1 = _mm256_set1_pd(p.height + 1.0);
+  k.pixel_words = _mm_set1_epi32(t.pixel_words);
+  k.pixels = t.pixels;
+  return k;
+}
+
+// Four voxels of a row in one AVX2 register of doubles (kLeaf == 4): centre
+// (bx, by, bz) + lane * step_x in camera space.
+template <bool kDistorted>
+inline RowVerdict row_test(const RowConsts& k, double bx, double by, double bz) {
+  static_assert(kLeaf == 4, "one AVX2 register of doubles per row");
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d cx = _mm256_add_pd(_mm256_set1_pd(bx), k.lx);
+  const __m256d cy = _mm256_add_pd(_mm256_set1_pd(by), k.ly);
+  const __m256d cz = _mm256_add_pd(_mm256_set1_pd(bz), k.lz);
+  const __m256d front = _mm256_cmp_pd(cz, _mm256_set1_pd(kMinDepth), _CMP_GT_OQ);
+  const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, cz, front));
+  __m256d xn = _mm256_mul_pd(cx, inv), yn = _mm256_mul_pd(cy, inv);
+  __m256d bad = _mm256_cmp_pd(cz, _mm256_set1_pd(kMinDepth), _CMP_NGT_UQ);
+  if constexpr (kDistorted) {
+    const __m256d x2 = _mm256_mul_pd(xn, xn), y2 = _mm256_mul_pd(yn, yn),
+                  xy = _mm256_mul_pd(xn, yn);
+    const __m256d r2 = _mm256_add_pd(x2, y2);
+    bad = _mm256_or_pd(bad, _mm256_cmp_pd(r2, _mm256_set1_pd(kMaxFastR2), _CMP_NLE_UQ));
+    __m256d radial = _mm256_add_pd(k.k2, _mm256_mul_pd(r2, k.k3));
+    radial = _mm256_add_pd(k.k1, _mm256_mul_pd(r2, radial));
+    radial = _mm256_add_pd(one, _mm256_mul_pd(r2, radial));
+    const __m256d two = _mm256_set1_pd(2.0);
+    const __m256d xd =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(xn, radial), _mm256_mul_pd(k.p1x2, xy)),
+                      _mm256_mul_pd(k.p2, _mm256_add_pd(r2, _mm256_mul_pd(two, x2))));
+    const __m256d yd =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(yn, radial),
+                                    _mm256_mul_pd(k.p1, _mm256_add_pd(r2, _mm256_mul_pd(two, y2)))),
+                      _mm256_mul_pd(k.p2x2, xy));
+    xn = xd;
+    yn = yd;
+  }
+  // Pixel = floor of these (round half up).
+  const __m256d fu =
+      _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(k.fx, xn), _mm256_mul_pd(k.skew, yn)), k.cxh);
+  const __m256d fv = _mm256_add_pd(_mm256_mul_pd(k.fy, yn), k.cyh);
+  const __m256d m1 = _mm256_set1_pd(-1.0);
+  const __m256d near_image = _mm256_and_pd(
+      _mm256_and_pd(_mm256_cmp_pd(fu, m1, _CMP_GE_OQ), _mm256_cmp_pd(fv, m1, _CMP_GE_OQ)),
+      _mm256_and_pd(_mm256_cmp_pd(fu, k.wp1, _CMP_LE_OQ), _mm256_cmp_pd(fv, k.hp1, _CMP_LE_OQ)));
+  // Distance to the nearest integer (a rounding boundary), both axes.
+  const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d du = _mm256_and_pd(
+      abs_mask,
+      _mm256_sub_pd(fu, _mm256_round_pd(fu, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)));
+  const __m256d dv = _mm256_and_pd(
+      abs_mask,
+      _mm256_sub_pd(fv, _mm256_round_pd(fv, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)));
+  const __m256d eps = _mm256_set1_pd(kRoundingEps);
+  const __m256d rounding =
+      _mm256_or_pd(_mm256_cmp_pd(du, eps, _CMP_LT_OQ), _mm256_cmp_pd(dv, eps, _CMP_LT_OQ));
+  const auto doubt = static_cast<std::uint32_t>(
+      _mm256_movemask_pd(_mm256_or_pd(bad, _mm256_and_pd(near_image, rounding))));
+  const __m256d pu = _mm256_floor_pd(fu), pv = _mm256_floor_pd(fv);
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d inside = _mm256_and_pd(
+      _mm256_and_pd(_mm256_cmp_pd(pu, zero, _CMP_GE_OQ), _mm256_cmp_pd(pu, k.w, _CMP_LT_OQ)),
+      _mm256_and_pd(_mm256_cmp_pd(pv, zero, _CMP_GE_OQ), _mm256_cmp_pd(pv, k.h, _CMP_LT_OQ)));
+  const std::uint32_t in_bits = static_cast<std::uint32_t>(_mm256_movemask_pd(inside)) & ~doubt;
+  if (in_bits == 0) return {0, doubt};
+  // Pixels outside the image read word 0 (ignored).
+  const __m128i iu = _mm256_cvttpd_epi32(_mm256_and_pd(inside, pu));
+  const __m128i iv = _mm256_cvttpd_epi32(_mm256_and_pd(inside, pv));
+  const __m128i word_index =
+      _mm_add_epi32(_mm_mullo_epi32(iv, k.pixel_words), _mm_srli_epi32(iu, 5));
+  const __m128i words = _mm_i32gather_epi32(reinterpret_cast<const int*>(k.pixels), word_index, 4);
+  const __m128i bits = _mm_srlv_epi32(words, _mm_and_si128(iu, _mm_set1_epi32(31)));
+  const auto on =
+      static_cast<std::uint32_t>(_mm_movemask_ps(_mm_castsi128_ps(_mm_slli_epi32(bits, 31))));
+  return {on & in_bits, doubt};
+}
+
+#else
+
+struct RowConsts {
+  const CamParams* p;
+  const MaskTileView* t;
+};
+
+RowConsts row_consts(const CamParams& p, const MaskTileView& t) { return {&p, &t}; }
+
+// The same computation, one voxel at a time.
+template <bool kDistorted>
+inline RowVerdict row_test(const RowConsts& k, double bx, double by, double bz) {
+  const CamParams& p = *k.p;
+  const MaskTileView& t = *k.t;
+  std::uint32_t keep = 0, doubt = 0;
+  for (int i = 0; i < kLeaf; ++i) {
+    const double cx = bx + i * p.step_x[0], cy = by + i * p.step_x[1], cz = bz + i * p.step_x[2];
+    const bool front = cz > kMinDepth;
+    const double inv = 1.0 / (front ? cz : 1.0);
+    double xn = cx * inv, yn = cy * inv;
+    bool far_off_axis = false;
+    if constexpr (kDistorted) {
+      const double r2 = xn * xn + yn * yn;
+      far_off_axis = !(r2 <= kMaxFastR2);
+      const double radial = 1.0 + r2 * (p.k1 + r2 * (p.k2 + r2 * p.k3));
+      const double xd = xn * radial + 2.0 * p.p1 * xn * yn + p.p2 * (r2 + 2.0 * xn * xn);
+      const double yd = yn * radial + p.p1 * (r2 + 2.0 * yn * yn) + 2.0 * p.p2 * xn * yn;
+      xn = xd;
+      yn = yd;
+    }
+    const double u = p.fx * xn + p.skew * yn + p.cx + 0.5;
+    const double v = p.fy * yn + p.cy + 0.5;
+    if (!front || far_off_axis) {
+      doubt |= 1U << i;
+      continue;
+    }
+    // Far outside the image (or NaN): carved, no rounding doubt.
+    if (!(u >= -1.0 && v >= -1.0 && u <= p.width + 1.0 && v <= p.height + 1.0)) continue;
+    // floor(x) + 1 by truncation of a positive number.
+    const double us = u + 1.0, vs = v + 1.0;
+    const int iu1 = static_cast<int>(us), iv1 = static_cast<int>(vs);
+    const double ru = us - iu1, rv = vs - iv1;
+    if (ru < kRoundingEps || ru > 1.0 - kRoundingEps || rv < kRoundingEps ||
+        rv > 1.0 - kRoundingEps) {
+      doubt |= 1U << i;
+      continue;
+    }
+    const int iu = iu1 - 1, iv = iv1 - 1;
+    if (iu < 0 || iv < 0 || iu >= p.width || iv >= p.height) continue;
+    const std::uint32_t word =
+        t.pixels[static_cast<std::size_t>(iv) * static_cast<std::size_t>(t.pixel_words) +
+                 static_cast<std::size_t>(iu >> 5)];
+    keep |= ((word >> (iu & 31)) & 1U) << i;
+  }
+  return {keep, doubt};
+}
+
+#endif
+
+class Traversal {
+ public:
+  Traversal(const Frame& f, Counters& counters) : f_(f), counters_(counters) {}
+
+  void node(int x0, int y0, int z0, int size, std::uint32_t active) {
+    const int x1 = imin(x0 + size, f_.nx), y1 = imin(y0 + size, f_.ny), z1 = imin(z0 + size, f_.nz);
+    if (x0 >= x1 || y0 >= y1 || z0 >= z1) return;
+    ++counters_.nodes;
+    // The camera that carved the last node is tried first: neighbouring
+    // nodes tend to fall outside the same silhouette.
+    std::uint32_t order = active;
+    if (((active >> hint_) & 1U) != 0) {
+      const auto h = static_cast<std::size_t>(hint_);
+      const Verdict verdict =
+          classify(f_.params[h], f_.tiles[h], x0, y0, z0, x1 - 1, y1 - 1, z1 - 1);
+      if (verdict == Verdict::kOutside) return;
+      if (verdict == Verdict::kInside) active &= ~(1U << hint_);
+      order &= ~(1U << hint_);
+    }
+    for (std::uint32_t a = order; a != 0; a &= a - 1) {
+      const int c = std::countr_zero(a);
+      const auto ci = static_cast<std::size_t>(c);
+      const Verdict verdict =
+          classify(f_.params[ci], f_.tiles[ci], x0, y0, z0, x1 - 1, y1 - 1, z1 - 1);
+      if (verdict == Verdict::kOutside) {
+        hint_ = c;
+        return;
+      }
+      if (verdict == Verdict::kInside) active &= ~(1U << c);
+    }
+    if (active == 0) {
+      fill(x0, y0, z0, x1, y1, z1);
+      return;
+    }
+    if (size <= kLeaf) {
+      leaf(x0, y0, z0, x1, y1, z1, active);
+      return;
+    }
+    const int h = size / 2;
+    for (int k = 0; k < 2; ++k) {
+      for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 2; ++i) node(x0 + i * h, y0 + j * h, z0 + k * h, h, active);
+      }
+    }
+  }
+
+ private:
+  [[nodiscard]] std::uint32_t index(int x, int y, int z) const {
+    return static_cast<std::uint32_t>(x + f_.nx * (y + f_.ny * z));
+  }
+
+  // ORs `bits` (n <= 64 consecutive voxels from linear index `first`) into
+  // the occupancy words.
+  void or_bits(std::uint32_t first, std::uint64_t bits, int n) {
+    if (bits == 0) return;
+    const std::uint32_t w = first >> 6;
+    const unsigned shift = first & 63U;
+    const bool spill = shift != 0 && static_cast<int>(shift) + n > 64;
+    if (f_.atomic_words) {
+      std::atomic_ref<std::uint64_t>(f_.words[w])
+          .fetch_or(bits << shift, std::memory_order_relaxed);
+      if (spill) {
+        std::atomic_ref<std::uint64_t>(f_.words[w + 1])
+            .fetch_or(bits >> (64U - shift), std::memory_order_relaxed);
+      }
+    } else {
+      f_.words[w] |= bits << shift;
+      if (spill) f_.words[w + 1] |= bits >> (64U - shift);
+    }
+  }
+
+  void fill(int x0, int y0, int z0, int x1, int y1, int z1) {
+    for (int z = z0; z < z1; ++z) {
+      for (int y = y0; y < y1; ++y) {
+        // Rows wider than 64 voxels are split into 64-voxel runs.
+        for (int x = x0; x < x1; x += 64) {
+          const int m = imin(64, x1 - x);
+          const std::uint64_t bits = m == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << m) - 1;
+          or_bits(index(x, y, z), bits, m);
+        }
+      }
+    }
+  }
+
+  void leaf(int x0, int y0, int z0, int x1, int y1, int z1, std::uint32_t active) {
+    const int n = x1 - x0, rows_y = y1 - y0, rows = rows_y * (z1 - z0);
+    const std::uint32_t all = (std::uint32_t{1} << n) - 1;
+    std::uint32_t alive[kLeaf * kLeaf];
+    for (int r = 0; r < rows; ++r) alive[r] = all;
+    for (std::uint32_t a = active; a != 0; a &= a - 1) {
+      const int c = std::countr_zero(a);
+      const CamParams& p = f_.params[static_cast<std::size_t>(c)];
+      const bool any = p.distorted ? camera_rows<true>(c, x0, y0, z0, rows_y, rows, alive)
+                                   : camera_rows<false>(c, x0, y0, z0, rows_y, rows, alive);
+      if (!any) return;
+    }
+    for (int r = 0; r < rows; ++r) {
+      or_bits(index(x0, y0 + r % rows_y, z0 + r / rows_y), alive[r], n);
+    }
+  }
+
+  // Tests the alive voxels of a leaf's rows against camera c; returns false
+  // when none is left.
+  template <bool kDistorted>
+  bool camera_rows(int c, int x0, int y0, int z0, int rows_y, int rows, std::uint32_t* alive) {
+    const CamParams& p = f_.params[static_cast<std::size_t>(c)];
+    const RowConsts k = row_consts(p, f_.tiles[static_cast<std::size_t>(c)]);
+    std::uint32_t left = 0;
+    for (int r = 0; r < rows; ++r) {
+      const std::uint32_t live = alive[r];
+      if (live == 0) continue;
+      const int y = y0 + (rows_y == kLeaf ? (r & (kLeaf - 1)) : r % rows_y);
+      const int z = z0 + (rows_y == kLeaf ? (r >> 2) : r / rows_y);
+      const double bx = p.origin[0] + x0 * p.step_x[0] + y * p.step_y[0] + z * p.step_z[0];
+      const double by = p.origin[1] + x0 * p.step_x[1] + y * p.step_y[1] + z * p.step_z[1];
+      const double bz = p.origin[2] + x0 * p.step_x[2] + y * p.step_y[2] + z * p.step_z[2];
+      const RowVerdict v = row_test<kDistorted>(k, bx, by, bz);
+      counters_.leaf_tests += kLeaf;  // a row is computed whole
+      std::uint32_t keep = v.keep & live;
+      // Gold's arithmetic for the doubtful ones: bit-identity rests on this.
+      for (std::uint32_t d = v.doubt & live; d != 0; d &= d - 1) {
+        const int i = std::countr_zero(d);
+        ++counters_.exact_tests;
+        if (f_.exact(f_.exact_context, c, x0 + i, y, z)) keep |= 1U << i;
+      }
+      alive[r] = keep;
+      left |= keep;
+    }
+    return left != 0;
+  }
+
+  const Frame& f_;
+  Counters& counters_;
+  int hint_ = 0;  // camera that carved the last node
+};
+
+}  // namespace
+
+#if !HULLCAP_CARVE_AVX2
+bool tiles_none(const MaskTileView& t, int x0, int y0, int x1, int y1) {
+  return none_in(t, x0, y0, x1, y1);
+}
+bool tiles_all(const MaskTileView& t, int x0, int y0, int x1, int y1) {
+  return all_in(t, x0, y0, x1, y1);
+}
+#endif
+
+void carve_items(const Frame& frame, int first, int last, Counters& counters) {
+  const std::uint32_t all_cameras =
+      frame.cameras >= 32 ? ~std::uint32_t{0} : (std::uint32_t{1} << frame.cameras) - 1;
+  Traversal t(frame, counters);
+  for (int item = first; item < last; ++item) {
+    const int iy = item % frame.by, iz = item / frame.by;
+    for (int ix = 0; ix < frame.bx; ++ix) {
+      t.node(ix * frame.block, iy * frame.block, iz * frame.block, frame.block, all_cameras);
+    }
+  }
+}
+
+}  // namespace hullcap::carve_kernel::HULLCAP_CARVE_ISA
