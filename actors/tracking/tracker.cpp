@@ -81,6 +81,7 @@ void TrackerOptions::check() const {
           "needs shoulder_half_width_ratio > 0");
   require(elbow_candidates >= 0 && elbow_candidates <= 360, "elbow_candidates",
           "must be in [0, 360]");
+  require(elbow_outward_weight >= 0, "elbow_outward_weight", "must be >= 0");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
           "must be in [0, 0.3) (of L_stat)");
@@ -643,8 +644,8 @@ bool Tracker::limb_voxel(const Vec3& p) const {
   return grid_.locate(p, &v) && limb_occ_.get(v.x(), v.y(), v.z());
 }
 
-Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
-                                         const Vec3& guess) const {
+Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand, const Vec3& guess,
+                                         const Vec3& lateral) const {
   // The elbow lies on the circle where the sphere of radius L_arm about the
   // shoulder meets the sphere of the forearm length about the hand.
   const double la = body_.arm;
@@ -681,13 +682,19 @@ Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
     score[static_cast<std::size_t>(k)] = s;
     best_score = std::max(best_score, s);
   }
+  const Vec3 outward = unit_or(lateral - cur_.b2f, lateral);
   Vec3 best = nearest;
   double best_d = std::numeric_limits<double>::max();
   for (int k = 0; k < n; ++k) {
     if (score[static_cast<std::size_t>(k)] < best_score - 1) continue;
     const double th = 2 * 3.14159265358979 * k / n;
     const Vec3 e = centre + r * (std::cos(th) * e1 + std::sin(th) * e2);
-    const double dd = (e - guess).squaredNorm();
+    // Near-ties: nearest the guess, and anatomically an elbow points away
+    // from the body's front and midline when the arm is bent (outwards and
+    // backwards), which the limb voxels cannot tell when the arm touches
+    // the torso.
+    const double dd =
+        (e - guess).norm() / r - options_.elbow_outward_weight * (e - centre).dot(outward) / r;
     if (dd < best_d) {
       best_d = dd;
       best = e;
@@ -715,7 +722,7 @@ void Tracker::fit_shoulders() {
       // The elbow on the circle of the two arm lengths about the shoulder
       // prior and the hand, where the hull has the arm.
       const Vec3 h = J(cur_.j, right ? Joint::kHandR : Joint::kHandL);
-      e = elbow_on_circle(prior, h, e);
+      e = elbow_on_circle(prior, h, e, right ? cur_.l2r : Vec3(-cur_.l2r));
       J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL) = e;
     }
     Vec3 target = prior;

@@ -62,6 +62,10 @@ struct TrackerOptions {
   // elbow_candidates angles; near-ties go to the point nearest the
   // forearm-axis elbow. Hull input only; 0 = the nearest point alone.
   int elbow_candidates = 32;
+  // Near-ties also prefer an elbow out and back from the shoulder-hand line
+  // (the side of a bent elbow); weight against the distance to the guess,
+  // both in circle radii. 0 = the guess alone.
+  double elbow_outward_weight = 1.0;
 
   // Hips: the paper's thigh extremum pulled towards the hip joint on the
   // pelvis frame (CMU proportions) by this weight.
@@ -202,7 +206,8 @@ class Tracker {
   bool fit_hands(bool init, PoseResult& out);
   void fit_shoulders();
   Eigen::Vector3d elbow_on_circle(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& hand,
-                                  const Eigen::Vector3d& guess) const;
+                                  const Eigen::Vector3d& guess,
+                                  const Eigen::Vector3d& lateral) const;
   [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;
   void carry(Joint k, bool seen);
   bool fit_legs(bool init, PoseResult& out);

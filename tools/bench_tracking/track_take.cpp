@@ -51,6 +51,7 @@ std::map<std::string, std::function<void(double)>> option_table(TrackerOptions& 
            {"hip_drop_ratio", &o.hip_drop_ratio},
            {"hip_half_width_ratio", &o.hip_half_width_ratio},
            {"min_skin_area", &o.min_skin_area},
+           {"elbow_outward_weight", &o.elbow_outward_weight},
            {"reach_slack", &o.reach_slack},
            {"torso_anisotropy", &o.torso_anisotropy},
            {"head_axis_max_step", &o.head_axis_max_step}}) {
