@@ -6,6 +6,8 @@
 #include <opencv2/core/eigen.hpp>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace hullcap {
 
@@ -51,11 +53,27 @@ Eigen::Vector3d Camera::ray(const Eigen::Vector2d& pixel) const {
 
 namespace {
 
+// An !!opencv-matrix node declares its rows and cols before its data; OpenCV
+// allocates rows x cols before reading it, so a hostile size must be refused
+// first (a 16-element bound covers every matrix of a rig).
+void check_matrix_size(const cv::FileNode& node, const std::string& field,
+                       const std::string& where) {
+  if (!node.isMap()) return;
+  const cv::FileNode rows = node["rows"], cols = node["cols"];
+  if (rows.empty() || cols.empty()) return;
+  const double r = rows.real(), c = cols.real();
+  if (!(r >= 0 && c >= 0 && r * c <= 16)) {
+    throw Error(fmt::format("{}: field '{}' declares a {}x{} matrix; expected at most 16 elements",
+                            where, field, r, c));
+  }
+}
+
 template <int Rows, int Cols>
 Eigen::Matrix<double, Rows, Cols> read_matrix(const cv::FileNode& node, const std::string& field,
                                               const std::string& where) {
   cv::Mat m;
   if (node[field].empty()) throw Error(fmt::format("{}: missing field '{}'", where, field));
+  check_matrix_size(node[field], field, where);
   try {
     node[field] >> m;
   } catch (const cv::Exception& e) {
@@ -76,29 +94,24 @@ Eigen::Matrix<double, Rows, Cols> read_matrix(const cv::FileNode& node, const st
 
 }  // namespace
 
-Rig read_rig(const std::filesystem::path& file) {
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(file.string(), cv::FileStorage::READ)) {
-      throw Error(fmt::format("{}: cannot open rig file", file.string()));
-    }
-  } catch (const cv::Exception& e) {
-    throw Error(
-        fmt::format("{}: not a valid OpenCV FileStorage file: {}", file.string(), e.what()));
-  }
+namespace {
+
+Rig parse_rig_nodes(const cv::FileStorage& fs, const std::string& where_file) {
   const cv::FileNode cams = fs["cameras"];
   if (cams.empty() || !cams.isSeq()) {
-    throw Error(fmt::format("{}: expected a sequence 'cameras'", file.string()));
+    throw Error(fmt::format("{}: expected a sequence 'cameras'", where_file));
   }
   Rig rig;
   int i = 0;
   for (const auto& node : cams) {
-    const std::string where = fmt::format("{}: cameras[{}]", file.string(), i);
+    const std::string where = fmt::format("{}: cameras[{}]", where_file, i);
+    if (!node.isMap()) throw Error(fmt::format("{}: expected a mapping", where));
     Camera cam;
     cam.name =
         node["name"].empty() ? fmt::format("cam{}", i) : static_cast<std::string>(node["name"]);
-    if (node["width"].empty() || node["height"].empty()) {
-      throw Error(fmt::format("{}: missing 'width' or 'height'", where));
+    if (node["width"].empty() || node["height"].empty() || !node["width"].isInt() ||
+        !node["height"].isInt()) {
+      throw Error(fmt::format("{}: missing or non-integer 'width' or 'height'", where));
     }
     cam.width = static_cast<int>(node["width"]);
     cam.height = static_cast<int>(node["height"]);
@@ -111,6 +124,7 @@ Rig read_rig(const std::filesystem::path& file) {
     }
     if (!node["dist"].empty()) {
       cv::Mat d;
+      check_matrix_size(node["dist"], "dist", where);
       node["dist"] >> d;
       if (d.total() != 5 && d.total() != 4) {
         throw Error(
@@ -118,8 +132,13 @@ Rig read_rig(const std::filesystem::path& file) {
       }
       d = d.reshape(1, 1);
       d.convertTo(d, CV_64F);
-      for (int k = 0; k < static_cast<int>(d.total()); ++k)
-        cam.dist[static_cast<std::size_t>(k)] = d.at<double>(k);
+      for (int k = 0; k < static_cast<int>(d.total()); ++k) {
+        const double v = d.at<double>(k);
+        if (!std::isfinite(v)) {
+          throw Error(fmt::format("{}: field 'dist' has non-finite values", where));
+        }
+        cam.dist[static_cast<std::size_t>(k)] = v;
+      }
     }
     cam.R = read_matrix<3, 3>(node, "R", where);
     if (!(cam.R * cam.R.transpose()).isIdentity(1e-6) || cam.R.determinant() < 0) {
@@ -129,8 +148,37 @@ Rig read_rig(const std::filesystem::path& file) {
     rig.cameras.push_back(std::move(cam));
     ++i;
   }
-  if (rig.cameras.empty()) throw Error(fmt::format("{}: 'cameras' is empty", file.string()));
+  if (rig.cameras.empty()) throw Error(fmt::format("{}: 'cameras' is empty", where_file));
   return rig;
+}
+
+}  // namespace
+
+Rig parse_rig(const std::string& text, const std::string& where) {
+  // OpenCV reports malformed YAML/XML/JSON, and nodes of the wrong kind met
+  // while walking the tree, as cv::Exception (and, for some malformed input,
+  // as a standard exception): each becomes an Error naming the file.
+  try {
+    cv::FileStorage fs;
+    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
+      throw Error(fmt::format("{}: not a valid OpenCV FileStorage file", where));
+    }
+    return parse_rig_nodes(fs, where);
+  } catch (const Error&) {
+    throw;
+  } catch (const cv::Exception& e) {
+    throw Error(fmt::format("{}: not a valid OpenCV FileStorage rig: {}", where, e.what()));
+  } catch (const std::exception& e) {  // OpenCV's parser lets std::length_error and others out
+    throw Error(fmt::format("{}: not a valid OpenCV FileStorage rig: {}", where, e.what()));
+  }
+}
+
+Rig read_rig(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw Error(fmt::format("{}: cannot open rig file", file.string()));
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_rig(text.str(), file.string());
 }
 
 void write_rig(const Rig& rig, const std::filesystem::path& file) {

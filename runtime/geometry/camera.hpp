@@ -49,6 +49,8 @@ struct Rig {
 //   cameras: [ { name, width, height, K (3x3), dist (1x5), R (3x3), t (3x1) }, ... ]
 // Throws hullcap::Error naming the file and field on malformed input.
 Rig read_rig(const std::filesystem::path& file);
+// The same from the file's text; `where` names it in errors.
+Rig parse_rig(const std::string& text, const std::string& where);
 void write_rig(const Rig& rig, const std::filesystem::path& file);
 
 // Builds a camera at `position` looking at `target` with world z up.

@@ -244,7 +244,7 @@ TakeReader::TakeReader(fs::path dir) : dir_(std::move(dir)) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
     throw Error(fmt::format("{}: not valid JSON: {}", json_path.string(), e.what()));
   }
   info_ = TakeInfo::from_json(j, json_path.string());

@@ -87,5 +87,32 @@ TEST(Rig, MalformedFileNamesFileAndField) {
   std::filesystem::remove(file);
 }
 
+// Text a fuzzer or a careless editor could produce: each gives an Error naming
+// the file, never a crash or an OpenCV exception.
+TEST(Rig, MalformedTextIsAnErrorNamingTheFile) {
+  const char* const kBad[] = {
+      "",
+      "not yaml at all {{{",
+      "%YAML:1.0\n---\ncameras: 3\n",
+      "%YAML:1.0\n---\ncameras:\n  - 7\n",
+      "%YAML:1.0\n---\ncameras:\n  - { width: abc, height: 480 }\n",
+      "%YAML:1.0\n---\ncameras:\n  - { width: 640, height: 480, K: [1, 2, 3] }\n",
+      "%YAML:1.0\n---\ncameras:\n  - { width: 640, height: 480, K: !!opencv-matrix\n"
+      "      { rows: 3, cols: 3, dt: d, data: [ 1, 0, 0 ] } }\n",
+      "%YAML:1.0\n---\ncameras: []\n",
+      // a matrix declaring 4e9 elements: refused before OpenCV allocates it
+      "%YAML:1.0\n---\ncameras:\n  - { width: 640, height: 480, K: !!opencv-matrix\n"
+      "      { rows: 65536, cols: 65536, dt: d, data: [ 1 ] } }\n",
+  };
+  for (const char* text : kBad) {
+    try {
+      (void)parse_rig(text, "bad/rig.yaml");
+      ADD_FAILURE() << "expected an error for: " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("bad/rig.yaml"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace hullcap

@@ -68,6 +68,9 @@ TEST(PoseRecord, MalformedLinesNameWhereAndWhat) {
                "head_top");
   expect_error("{\"frame\": \"zero\", \"t\": 0, \"state\": \"init\", \"joints\": null}",
                "wrong type");
+  // A number too large for a double is a JSON error too (found by fuzz_inputs).
+  expect_error("{\"frame\": 0, \"t\": -0.1e84902, \"state\": \"init\", \"joints\": null}",
+               "not valid JSON");
 }
 
 TEST(TruthRecord, ReadsFileAndReportsLine) {
