@@ -325,8 +325,9 @@ inline RowVerdict row_test(const RowConsts& k, double bx, double by, double bz) 
   const __m256d cx = _mm256_add_pd(_mm256_set1_pd(bx), k.lx);
   const __m256d cy = _mm256_add_pd(_mm256_set1_pd(by), k.ly);
   const __m256d cz = _mm256_add_pd(_mm256_set1_pd(bz), k.lz);
-  const __m256d front = _mm256_cmp_pd(cz, _mm256_set1_pd(kMinDepth), _CMP_GT_OQ);
-  const __m256d inv = _mm256_div_pd(one, _mm256_blendv_pd(one, cz, front));
+  // Lanes at or behind the camera plane divide by zero or a negative depth
+  // (no trap: exceptions are masked) and are doubtful anyway.
+  const __m256d inv = _mm256_div_pd(one, cz);
   __m256d xn = _mm256_mul_pd(cx, inv), yn = _mm256_mul_pd(cy, inv);
   __m256d bad = _mm256_cmp_pd(cz, _mm256_set1_pd(kMinDepth), _CMP_NGT_UQ);
   if constexpr (kDistorted) {

@@ -40,44 +40,46 @@ std::uint32_t every_fourth_portable(std::uint32_t x) {
   return r;
 }
 
-// A tile row's "any" and "full" bits from the pixel words of its rows.
-// `pixel` produces the pixel words of one image row, `gather` compresses
-// every fourth bit.
-template <typename PixelFn, typename GatherFn>
+// One pass over the mask, four rows (one tile row) at a time: the pixel
+// words of each row, and the tile row's "any" and "full" bits from them.
+// `word` turns 32 bytes into a pixel word, `gather` compresses every fourth
+// bit.
+template <typename WordFn, typename GatherFn>
 [[gnu::always_inline]] inline void build_rows(const cv::Mat& mask, MaskTileView& v,
                                               std::uint64_t* any, std::uint64_t* full,
-                                              std::uint32_t* pixels, PixelFn&& pixel,
+                                              std::uint32_t* pixels, WordFn&& word,
                                               GatherFn&& gather) {
   const int w = v.width, h = v.height;
   const int whole = w / 32;         // 32-pixel words wholly inside the row
   const int tail = w - 32 * whole;  // pixels of the last, partial word
+  // Pixels past the right edge count as non-zero for "full": rectangle tests
+  // never reach them.
   const std::uint32_t beyond = tail == 0 ? 0U : ~((std::uint32_t{1} << tail) - 1);
   const auto pw = static_cast<std::size_t>(v.pixel_words);
   const auto tw = static_cast<std::size_t>(v.tile_words);
-  for (int y = 0; y < h; ++y) {
-    const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
-    std::uint32_t* out = pixels + static_cast<std::size_t>(y) * pw;
-    pixel(row, whole, out);
-    if (tail != 0) out[whole] = pixel_bits_portable(row + 32 * whole, tail);
-  }
   const int tiles_y = (h + kTile - 1) / kTile;
   for (int ty = 0; ty < tiles_y; ++ty) {
+    // Rows past the bottom repeat the last row: the same word ORed or ANDed
+    // twice changes nothing (and is stored to the same place).
+    const std::uint8_t* in[kTile];
+    std::uint32_t* out[kTile];
+    for (int r = 0; r < kTile; ++r) {
+      const int y = std::min(h - 1, ty * kTile + r);
+      in[r] = mask.ptr<std::uint8_t>(y);
+      out[r] = pixels + static_cast<std::size_t>(y) * pw;
+    }
     std::uint64_t* a_row = any + static_cast<std::size_t>(ty) * tw;
     std::uint64_t* f_row = full + static_cast<std::size_t>(ty) * tw;
     std::fill(a_row, a_row + tw, 0);
     std::fill(f_row, f_row + tw, 0);
-    const int y0 = ty * kTile, y1 = std::min(h, y0 + kTile);
     for (int c = 0; c < v.pixel_words; ++c) {
-      std::uint32_t a = 0, f = ~std::uint32_t{0};
-      for (int y = y0; y < y1; ++y) {
-        const std::uint32_t p =
-            pixels[static_cast<std::size_t>(y) * pw + static_cast<std::size_t>(c)];
-        a |= p;
-        f &= p;
+      std::uint32_t p[kTile];
+      for (int r = 0; r < kTile; ++r) {
+        p[r] = c < whole ? word(in[r] + 32 * c) : pixel_bits_portable(in[r] + 32 * c, tail);
+        out[r][c] = p[r];
       }
-      // Pixels past the right edge count as non-zero for "full": rectangle
-      // tests never reach them. Rows past the bottom were left out above.
-      if (c == whole) f |= beyond;
+      const std::uint32_t a = p[0] | p[1] | p[2] | p[3];
+      const std::uint32_t f = (p[0] & p[1] & p[2] & p[3]) | (c < whole ? 0U : beyond);
       const std::uint32_t a4 = a | (a >> 1) | (a >> 2) | (a >> 3);
       const std::uint32_t f4 = f & (f >> 1) & (f >> 2) & (f >> 3);
       const int t = 8 * c;  // first tile of this pixel word
@@ -87,23 +89,18 @@ template <typename PixelFn, typename GatherFn>
   }
 }
 
-void pixel_row_portable(const std::uint8_t* row, int whole, std::uint32_t* out) {
-  for (int c = 0; c < whole; ++c) out[c] = pixel_bits_portable(row + 32 * c, 32);
-}
+std::uint32_t pixel_word_portable(const std::uint8_t* p) { return pixel_bits_portable(p, 32); }
 
 void build_portable(const cv::Mat& mask, MaskTileView& v, std::uint64_t* any, std::uint64_t* full,
                     std::uint32_t* pixels) {
-  build_rows(mask, v, any, full, pixels, pixel_row_portable, every_fourth_portable);
+  build_rows(mask, v, any, full, pixels, pixel_word_portable, every_fourth_portable);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
-[[gnu::target("avx2")]] inline void pixel_row_avx2(const std::uint8_t* row, int whole,
-                                                   std::uint32_t* out) {
-  const __m256i zero = _mm256_setzero_si256();
-  for (int c = 0; c < whole; ++c) {
-    const __m256i px = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + 32 * c));
-    out[c] = ~static_cast<std::uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi8(px, zero)));
-  }
+[[gnu::target("avx2")]] inline std::uint32_t pixel_word_avx2(const std::uint8_t* p) {
+  const __m256i px = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+  return ~static_cast<std::uint32_t>(
+      _mm256_movemask_epi8(_mm256_cmpeq_epi8(px, _mm256_setzero_si256())));
 }
 
 [[gnu::target("bmi2")]] inline std::uint32_t every_fourth_bmi2(std::uint32_t x) {
@@ -113,7 +110,7 @@ void build_portable(const cv::Mat& mask, MaskTileView& v, std::uint64_t* any, st
 [[gnu::target("avx2,bmi2")]] void build_avx2(const cv::Mat& mask, MaskTileView& v,
                                              std::uint64_t* any, std::uint64_t* full,
                                              std::uint32_t* pixels) {
-  build_rows(mask, v, any, full, pixels, pixel_row_avx2, every_fourth_bmi2);
+  build_rows(mask, v, any, full, pixels, pixel_word_avx2, every_fourth_bmi2);
 }
 #endif
 
