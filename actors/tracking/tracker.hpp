@@ -106,6 +106,9 @@ struct TrackerOptions {
   // The sides swap only on a gross violation (10 cm beyond) that the other
   // side resolves: the shoulder places lean on D_l2r, itself an estimate.
   double reach_slack = 1.2;
+  // / L_stat: both hands farther than this across the midline (along D_l2r
+  // from B), each on the other's side, are swapped.
+  double cross_ratio = 0.14;
   double join_distance = 0.12;    // m: both previous hands this close to one blob = joined hands
   double leg_max_distance = 0.3;  // m: voxels farther from every leg segment are not legs
 

@@ -53,6 +53,7 @@ std::map<std::string, std::function<void(double)>> option_table(TrackerOptions& 
            {"min_skin_area", &o.min_skin_area},
            {"elbow_outward_weight", &o.elbow_outward_weight},
            {"reach_slack", &o.reach_slack},
+           {"cross_ratio", &o.cross_ratio},
            {"torso_anisotropy", &o.torso_anisotropy},
            {"head_axis_max_step", &o.head_axis_max_step}}) {
     t[name] = [field](double v) { *field = v; };
