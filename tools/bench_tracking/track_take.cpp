@@ -15,6 +15,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <initializer_list>
@@ -25,6 +26,12 @@
 
 namespace hullcap {
 namespace {
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 // Tracker options settable from the command line, by name.
 std::map<std::string, std::function<void(double)>> option_table(TrackerOptions& o) {
@@ -102,6 +109,7 @@ int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
   Occupancy hull_occ;
   ReconstructionSets sets_out;
   double track_s = 0;
+  double track_cpu_s = 0;
   for (int f = 0; f < n; ++f) {
     for (int c = 0; c < take.cameras(); ++c) {
       take.read_masks(f, c, sil[static_cast<std::size_t>(c)], skin[static_cast<std::size_t>(c)]);
@@ -109,9 +117,11 @@ int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
     carver->carve(take.rig(), sil, hull_occ);
     vis->compute(take.rig(), hull_occ, skin, sets_out);
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_s();
     const PoseResult r = tracker.update(
         TrackerInput{sets_out.grid, &sets_out.hull, sets_out.visible, sets_out.skin, f});
     track_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    track_cpu_s += thread_cpu_s() - c0;
     PoseRecord p;
     p.frame = f;
     p.t = f / take.info().fps;
@@ -137,7 +147,10 @@ int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
   eo.skip_frames = skip;
   const EvalReport rep = evaluate(truth, poses, eo, take_dir + "/truth.jsonl", "tracker");
   std::fputs(format_table(rep).c_str(), stdout);
-  std::printf("tracker_ms=%.3f\n", 1000 * track_s / std::max(1, n));
+  // Wall time per frame, then the CPU time of this thread (what the tracker
+  // costs on a shared machine).
+  std::printf("tracker_ms=%.3f tracker_cpu_ms=%.3f\n", 1000 * track_s / std::max(1, n),
+              1000 * track_cpu_s / std::max(1, n));
   return 0;
 }
 
