@@ -145,7 +145,7 @@ inline bool pixels_all(const MaskTileView& t, int x0, int y0, int x1, int y1) {
 // Rectangles this small (pixels) are tested pixel by pixel, larger ones
 // tile by tile.
 constexpr int kPixelExactWidth = 32;
-constexpr int kPixelExactHeight = 24;
+constexpr int kPixelExactHeight = 40;
 
 enum class Verdict { kOutside, kInside, kMixed };
 
