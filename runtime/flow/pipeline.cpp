@@ -1,6 +1,9 @@
 // Non-template part of the pipeline builder: slots, completion, start/stop/wait.
 #include "runtime/flow/pipeline.hpp"
 
+#include <tbb/info.h>
+
+#include <algorithm>
 #include <bit>
 
 #if defined(__SANITIZE_THREAD__)
@@ -38,6 +41,11 @@ void PipelineOptions::check() const {
     throw Error(
         fmt::format("pipeline: live_max_waiting must be in [0, ring_capacity-1 = {}], got {}",
                     ring_capacity - 1, live_max_waiting));
+  if (threads < 0 || threads > 256)
+    throw Error(fmt::format("pipeline: threads must be in [0, 256], got {}", threads));
+  if (inline_budget_us < 0 || inline_budget_us > 1'000'000)
+    throw Error(fmt::format("pipeline: inline_budget_us must be in [0, 1000000], got {}",
+                            inline_budget_us));
   trace.check();
 }
 
@@ -51,10 +59,27 @@ PipelineOptions checked(const PipelineOptions& o) {
   o.check();
   return o;
 }
+int resolve_threads(const PipelineOptions& o) {
+  return o.threads > 0 ? o.threads : std::max(1, tbb::info::default_concurrency());
+}
+// TBB's worker limit is one less than its allowed parallelism; raise it so
+// that the arena gets `threads` workers. A lower limit set by the
+// application (a global_control of its own) still wins: TBB keeps the least.
+std::unique_ptr<tbb::global_control> raise_parallelism(int threads) {
+  const auto want = static_cast<std::size_t>(threads) + 1;
+  if (tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism) >= want)
+    return nullptr;
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, want);
+}
 }  // namespace
 
 PipelineCore::PipelineCore(const PipelineOptions& opts)
     : options(checked(opts)),
+      threads(resolve_threads(opts)),
+      parallelism(raise_parallelism(threads)),
+      // One slot more than workers, reserved for the controlling thread's wait().
+      arena(threads + 1, 1),
+      graph(arena.execute([] { return std::make_unique<tbb::flow::graph>(); })),
       contexts(static_cast<std::size_t>(opts.max_in_flight)),
       free_slots(slot_ring_capacity(opts.max_in_flight)) {
   for (std::size_t i = 0; i < contexts.size(); ++i) {
@@ -89,15 +114,47 @@ void PipelineCore::fail(FrameContext* ctx, int stage, const char* what) {
   }
 }
 
+PipelineCore::Route PipelineCore::route() const {
+  const std::int64_t budget = std::int64_t{options.inline_budget_us} * 1000;
+  if (budget <= 0) return Route::kGraph;
+  const std::int64_t estimate = work_estimate_ns.load(std::memory_order_relaxed);
+  if (estimate < 0 || estimate > budget) return Route::kGraph;
+  // Acquire: pairs with finish()'s release, so the last graph frame's sink
+  // (its state, the trace collector, the slot ring's producer side) is done.
+  const std::uint64_t word = graph_frames.load(std::memory_order_acquire);
+  const std::uint64_t in_graph = word & (kAtSink - 1);
+  if (in_graph == 0) return Route::kInline;
+  // The one graph frame is at the sink; its finish() pumps after freeing the
+  // graph, on a thread that is awake, and runs the waiting frame inline.
+  // If that finish() has pumped meanwhile, the pump that found this one
+  // draining left a request, so this pump looks again: nothing is left.
+  if (in_graph == 1 && (word & kAtSink) != 0) return Route::kWait;
+  return Route::kGraph;
+}
+
 void PipelineCore::finish(FrameContext* ctx, int sink_stage) {
-  (void)sink_stage;
+  const bool via_graph = ctx->via_graph;  // ctx may be reused once its slot is free
   TraceRecord& tr = ctx->trace;
   tr.done_ns = monotonic_ns();
+  // The frame's work: its stages' spans (the source's span is its wait).
+  std::int64_t work = 0;
+  for (int i = 1; i <= sink_stage; ++i) {
+    const Span& s = tr.spans[static_cast<std::size_t>(i)];
+    if (s.begin_ns != 0) work += s.end_ns - s.begin_ns;
+  }
+  // A decaying maximum: one slow frame sends the next ones to the graph at
+  // once; the estimate falls back by 1/8 per frame.
+  const std::int64_t before = work_estimate_ns.load(std::memory_order_relaxed);
+  work_estimate_ns.store(before < 0 ? work : std::max(work, before - before / 8),
+                         std::memory_order_relaxed);
   if (tr.failed) collector->add_error(tr, tr.failed_stage, ctx->error);
   collector->add_frame(tr);
   completed.fetch_add(1, std::memory_order_relaxed);
   in_flight.fetch_sub(1, std::memory_order_acq_rel);
   HULLCAP_CHECK(free_slots.try_push(ctx), "in-flight slot returned twice");
+  if (via_graph) {
+    graph_frames.fetch_sub(1 + kAtSink, std::memory_order_release);
+  }
   source->pump();
 }
 
@@ -146,7 +203,7 @@ void Pipeline::wait() {
     for (;;) {
       const std::uint64_t before = c.completed.load(std::memory_order_acquire);
       c.source->pump();
-      c.graph.wait_for_all();
+      c.graph->wait_for_all();
       // Pumping once more also acquires whatever the last pump on a worker
       // thread wrote (the ring's consumer side, drop events).
       c.source->pump();
@@ -169,6 +226,7 @@ PipelineCounters Pipeline::counters() const {
   k.errors = c.errors.load(std::memory_order_relaxed);
   k.in_flight = c.in_flight.load(std::memory_order_relaxed);
   k.max_in_flight_seen = c.max_in_flight_seen.load(std::memory_order_relaxed);
+  k.inlined = c.inlined.load(std::memory_order_relaxed);
   return k;
 }
 

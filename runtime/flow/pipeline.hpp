@@ -20,9 +20,17 @@
 //
 // Threading: building (source/parallel/serial/sink) and start/stop/wait from
 // one controlling thread; Feed::push from one producer thread per source.
-// Stage functions run on TBB worker threads (and, for the first stage, maybe
-// on the producer's thread's submission); a serial stage and the sink are
-// never run concurrently with themselves and see frames in admission order.
+// Stage functions run on the pipeline's own TBB arena (options.threads
+// workers), or, for a frame admitted while the graph holds no other frame and
+// whose stages have recently cost less than options.inline_budget_us, on the
+// thread that admits it (the producer, the worker that finished the previous
+// frame, or the controlling thread): a thread wake-up costs more than such a
+// frame's work. A serial stage and the sink are never run concurrently with
+// themselves and see frames in admission order, on either path.
+//
+// Values do not travel through the graph: each stage's output waits in a
+// per-slot store (one entry per in-flight slot), and the graph carries only
+// the frame's slot, so a hand-off copies a pointer, never a payload.
 #pragma once
 
 #include "runtime/core/clock.hpp"
@@ -31,6 +39,8 @@
 #include "runtime/trace/trace.hpp"
 
 #include <tbb/flow_graph.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <atomic>
 #include <cstdint>
@@ -60,7 +70,15 @@ struct PipelineOptions {
   int ring_capacity = 8;  // frames a source ring holds [count]; a power of two >= 2
   SourcePolicy policy = SourcePolicy::kReplay;
   int live_max_waiting = 1;  // live: frames left waiting while the graph is full [count]
-  TraceOptions trace;        // what the trace keeps for the Chrome JSON
+  // Worker threads that run the stages [count]; 0 = one per hardware thread.
+  // The producer and controlling threads are not counted: they mostly block.
+  int threads = 0;
+  // A frame admitted while the graph holds no other frame runs on the
+  // admitting thread when the recent cost of its stages [µs] (a decaying
+  // maximum of the summed stage spans) is at most this; 0 = always hand off
+  // to a worker. Below a thread wake-up's cost, a hand-off only adds latency.
+  int inline_budget_us = 20;
+  TraceOptions trace;  // what the trace keeps for the Chrome JSON
   // Throws hullcap::Error naming the bad field.
   void check() const;
 };
@@ -90,6 +108,7 @@ struct PipelineCounters {
   std::uint64_t errors = 0;     // stage exceptions
   std::uint64_t in_flight = 0;  // admitted and not yet past the sink
   std::uint64_t max_in_flight_seen = 0;
+  std::uint64_t inlined = 0;  // frames run on the admitting thread (see inline_budget_us)
 };
 
 namespace detail {
@@ -110,23 +129,19 @@ struct FrameContext {
   TraceRecord trace;
   std::string error;  // message of the stage that failed
   std::uint32_t slot = 0;
+  bool via_graph = false;       // handed to the graph (false: run on the admitting thread)
+  std::uint64_t graph_seq = 0;  // order among the frames handed to the graph (sequencers)
 };
 
-// The message on every edge: the frame's context and the stage's value
-// (absent when an earlier stage failed).
+// The message on every edge: only the frame's context. The stage's value
+// waits in its Port, at the frame's slot; the edge type keeps the chain typed.
 template <typename T>
 struct Envelope {
   FrameContext* ctx = nullptr;
-  mutable std::optional<T> value;  // mutable: the sink releases it before the slot
 
   Envelope() = default;
   explicit Envelope(FrameContext* c) : ctx(c) { tsan_release(this); }
-  Envelope(FrameContext* c, T&& v) : ctx(c), value(std::move(v)) { tsan_release(this); }
-  Envelope(const Envelope& o) : ctx((tsan_acquire(&o), o.ctx)), value(o.value) {
-    tsan_release(&o);
-    tsan_release(this);
-  }
-  Envelope(Envelope&& o) noexcept : ctx((tsan_acquire(&o), o.ctx)), value(std::move(o.value)) {
+  Envelope(const Envelope& o) : ctx((tsan_acquire(&o), o.ctx)) {
     tsan_release(&o);
     tsan_release(this);
   }
@@ -134,21 +149,22 @@ struct Envelope {
     tsan_acquire(&o);
     tsan_acquire(this);
     ctx = o.ctx;
-    value = o.value;
-    tsan_release(&o);
-    tsan_release(this);
-    return *this;
-  }
-  Envelope& operator=(Envelope&& o) noexcept {
-    tsan_acquire(&o);
-    tsan_acquire(this);
-    ctx = o.ctx;
-    value = std::move(o.value);
     tsan_release(&o);
     tsan_release(this);
     return *this;
   }
   ~Envelope() { tsan_acquire(this); }
+};
+
+// Where one stage's outputs wait for the next stage: one value per in-flight
+// slot (written by the stage, taken and reset by the next one), and the
+// next stage's body for the inline path.
+template <typename T>
+struct Port {
+  explicit Port(std::size_t slots) : values(slots) {}
+  std::optional<T>& at(const FrameContext* ctx) { return values[ctx->slot]; }
+  std::vector<std::optional<T>> values;
+  std::function<void(const Envelope<T>&)> run_inline;  // set by the stage that continues it
 };
 
 class SourceBase {
@@ -165,7 +181,14 @@ class PipelineCore {
   explicit PipelineCore(const PipelineOptions& options);
 
   const PipelineOptions options;
-  tbb::flow::graph graph;
+  const int threads;  // workers of the arena (options.threads resolved)
+  // Raises TBB's worker limit to `threads` while the pipeline lives (the
+  // default is one less than the hardware threads, as if the thread that
+  // builds the graph worked in it; here that thread blocks in wait()).
+  std::unique_ptr<tbb::global_control> parallelism;
+  tbb::task_arena arena;  // `threads` worker slots, one more for the controlling thread
+  std::unique_ptr<tbb::flow::graph> graph;   // bound to `arena`
+  std::vector<std::shared_ptr<void>> ports;  // the Port<T> of every stage
   std::vector<std::unique_ptr<tbb::flow::graph_node>> nodes;
   std::vector<std::string> stage_names;  // [0] = source, ..., last = sink
   std::unique_ptr<SourceBase> source;
@@ -181,8 +204,32 @@ class PipelineCore {
   std::atomic<bool> stopping{false};
   std::atomic<int> pushers{0};  // producers inside Feed::push
   std::atomic<std::uint64_t> pushed{0}, admitted{0}, completed{0}, dropped{0}, errors{0};
-  std::atomic<std::uint64_t> in_flight{0}, max_in_flight_seen{0};
+  std::atomic<std::uint64_t> in_flight{0}, max_in_flight_seen{0}, inlined{0};
+  // Frames handed to the graph whose sink has not finished with them (low 32
+  // bits; 0 means no stage is running any frame, so the admitting thread may
+  // run one inline), plus kAtSink while one of them is in the sink. One word,
+  // so that the pump reads both at once.
+  static constexpr std::uint64_t kAtSink = std::uint64_t{1} << 32;
+  std::atomic<std::uint64_t> graph_frames{0};
+  // Recent cost of a frame's stages [ns], a decaying maximum; -1 = unknown.
+  // Written by finish() (one thread at a time), read by the source pump.
+  std::atomic<std::int64_t> work_estimate_ns{-1};
 
+  template <typename T>
+  Port<T>* make_port() {
+    auto p = std::make_shared<Port<T>>(contexts.size());
+    Port<T>* raw = p.get();
+    ports.push_back(std::move(p));
+    return raw;
+  }
+  // Where the pump sends the next frame.
+  enum class Route {
+    kGraph,   // hand it to a worker
+    kInline,  // run it on the pump's thread now (the graph is empty, the stages cheap)
+    kWait,    // leave it waiting: the graph's one frame is at the sink, whose
+              // finish() pumps (on a thread that is awake) and runs it inline
+  };
+  [[nodiscard]] Route route() const;
   int add_stage(std::string name);
   void note_admitted();
   // A stage threw: mark the frame failed (later stages skip it).
@@ -203,7 +250,9 @@ template <typename T>
 class Source final : public SourceBase {
  public:
   explicit Source(PipelineCore* core)
-      : core_(core), ring_(static_cast<std::size_t>(core->options.ring_capacity)) {}
+      : core_(core),
+        ring_(static_cast<std::size_t>(core->options.ring_capacity)),
+        port_(core->make_port<T>()) {}
 
   PushResult push(std::uint64_t frame_id, std::int64_t capture_ns, T&& value) {
     core_->pushers.fetch_add(1, std::memory_order_acq_rel);
@@ -265,16 +314,25 @@ class Source final : public SourceBase {
   }
 
   tbb::flow::receiver<Envelope<T>>* entry = nullptr;
+  [[nodiscard]] Port<T>* port() const { return port_; }
 
  private:
   void drain() {
     if (!core_->started.load(std::memory_order_acquire)) return;
     bool popped = false;
+    bool waiting = false;  // left a frame for the sink's pump (Route::kWait)
     if (const std::uint64_t n = overflow_.exchange(0, std::memory_order_relaxed); n > 0)
       for (std::uint64_t i = 0; i < n; ++i)
         core_->collector->add_drop(0, monotonic_ns(), "live: source ring full, newest dropped");
     for (;;) {
       if (spare_ == nullptr && !core_->free_slots.try_pop(spare_)) break;
+      const PipelineCore::Route route = core_->route();
+      // The frame stays in the ring (and the slot in spare_) for the pump
+      // that finish() is about to make.
+      if (route == PipelineCore::Route::kWait) {
+        waiting = true;
+        break;
+      }
       std::optional<Pending<T>> p = ring_.try_pop();
       if (!p) break;
       popped = true;
@@ -289,11 +347,24 @@ class Source final : public SourceBase {
       tr.enqueue_ns = p->enqueue_ns;
       tr.admit_ns = monotonic_ns();
       tr.spans[0] = Span{p->enqueue_ns, tr.admit_ns, trace_thread_id()};
+      port_->at(ctx).emplace(std::move(p->value));
       core_->note_admitted();
-      entry->try_put(Envelope<T>(ctx, std::move(p->value)));
+      if (route == PipelineCore::Route::kInline) {
+        // Nothing else is in the graph and the stages are cheap: run them
+        // here, now. finish() asks for another pump, which this loop serves.
+        ctx->via_graph = false;
+        core_->inlined.fetch_add(1, std::memory_order_relaxed);
+        port_->run_inline(Envelope<T>(ctx));
+      } else {
+        ctx->via_graph = true;
+        ctx->graph_seq = next_graph_seq_++;
+        core_->graph_frames.fetch_add(1, std::memory_order_relaxed);
+        entry->try_put(Envelope<T>(ctx));
+      }
     }
-    if (core_->options.policy == SourcePolicy::kLive && spare_ == nullptr) {
-      // Graph full: the frames that waited longest are the least useful now.
+    if (core_->options.policy == SourcePolicy::kLive && (spare_ == nullptr || waiting)) {
+      // Graph full (or a frame waiting for the sink's pump): the frames that
+      // waited longest are the least useful now.
       const auto keep = static_cast<std::size_t>(core_->options.live_max_waiting);
       while (ring_.size_approx() > keep) {
         std::optional<Pending<T>> p = ring_.try_pop();
@@ -317,8 +388,10 @@ class Source final : public SourceBase {
   std::atomic<std::uint32_t> space_epoch_{0};
   std::atomic<bool> producer_waiting_{false};
   std::atomic<std::uint64_t> overflow_{0};
+  Port<T>* port_;                  // admitted values wait here for the first stage
   FrameContext* spare_ = nullptr;  // a slot taken while the ring was empty
   std::uint64_t next_seq_ = 0;
+  std::uint64_t next_graph_seq_ = 0;
 };
 
 }  // namespace detail
@@ -360,7 +433,7 @@ class Stage {
   }
 
   // Adds a stage run on one frame at a time, in admission order (a
-  // sequencer_node restores the order after parallel stages). fn may keep
+  // sequencer_node restores the order after any earlier stage). fn may keep
   // state (a tracker); the error contract is as for parallel().
   template <typename Fn>
   auto serial(std::string name, Fn fn) {
@@ -378,15 +451,20 @@ class Stage {
     continued_ = true;
     const int index = core_->add_stage(std::move(name));
     detail::PipelineCore* core = core_;
-    auto body = [core, index, fn = std::move(fn)](
-                    const detail::Envelope<T>& in) mutable -> tbb::flow::continue_msg {
+    detail::Port<T>* in_port = port_;
+    auto body = [core, index, in_port, fn = std::move(fn)](const detail::Envelope<T>& in) mutable {
       detail::tsan_acquire(&in);
-      // Successive calls of a serial body are ordered inside libtbb; tell TSan.
+      // Successive calls of a serial body are ordered inside libtbb (or by
+      // the inline path's hand-over); tell TSan.
       detail::tsan_acquire(&fn);
       detail::FrameContext* ctx = in.ctx;
+      if (ctx->via_graph)
+        core->graph_frames.fetch_add(detail::PipelineCore::kAtSink, std::memory_order_release);
       TraceRecord& tr = ctx->trace;
       Span& span = tr.spans[static_cast<std::size_t>(index)];
       span.thread = trace_thread_id();
+      const bool cpu = core->options.trace.cpu_time;
+      const std::int64_t cpu0 = cpu ? thread_cpu_ns() : 0;
       span.begin_ns = monotonic_ns();
       FrameStatus status;
       status.frame_id = tr.frame_id;
@@ -397,23 +475,32 @@ class Stage {
         status.error = ctx->error;
       }
       status.trace = &tr;
+      std::optional<T>& value = in_port->at(ctx);
       try {
         fn(static_cast<const FrameStatus&>(status),
-           tr.failed || !in.value ? static_cast<const T*>(nullptr) : &*in.value);
+           tr.failed || !value ? static_cast<const T*>(nullptr) : &*value);
       } catch (const std::exception& e) {
         core->fail(ctx, index, e.what());
       } catch (...) {
         core->fail(ctx, index, "unknown exception");
       }
       // Payload buffers go back to their pools before the slot is reused.
-      in.value.reset();
+      value.reset();
       span.end_ns = monotonic_ns();
+      if (cpu) span.cpu_ns = thread_cpu_ns() - cpu0;
       detail::tsan_release(&fn);
       core->finish(ctx, index);
-      return {};
     };
+    // One body object serves both paths (the graph's node and the inline
+    // run), so a stateful sink keeps one state.
+    auto shared = std::make_shared<decltype(body)>(std::move(body));
+    in_port->run_inline = [shared](const detail::Envelope<T>& in) { (*shared)(in); };
     using Node = tbb::flow::function_node<detail::Envelope<T>, tbb::flow::continue_msg>;
-    auto node = std::make_unique<Node>(core_->graph, 1, std::move(body));
+    auto node = std::make_unique<Node>(*core_->graph, 1, [shared](const detail::Envelope<T>& in) {
+      detail::tsan_acquire(&in);  // before reading `shared`, built by the controlling thread
+      (*shared)(in);
+      return tbb::flow::continue_msg{};
+    });
     connect(*node, true);
     core_->nodes.push_back(std::move(node));
     core_->has_sink = true;
@@ -425,8 +512,8 @@ class Stage {
   friend class Stage;
 
   Stage(detail::PipelineCore* core, detail::Source<T>* source,
-        tbb::flow::sender<detail::Envelope<T>>* out, bool ordered)
-      : core_(core), source_(source), out_(out), ordered_(ordered) {}
+        tbb::flow::sender<detail::Envelope<T>>* out, detail::Port<T>* port, bool ordered)
+      : core_(core), source_(source), out_(out), port_(port), ordered_(ordered) {}
 
   template <typename Body>
   auto add(std::string name, std::size_t concurrency, bool serial, Body fn) {
@@ -437,49 +524,70 @@ class Stage {
     continued_ = true;
     const int index = core_->add_stage(std::move(name));
     detail::PipelineCore* core = core_;
-    auto body = [core, index, serial, fn = std::move(fn)](
+    detail::Port<T>* in_port = port_;
+    detail::Port<Out>* out_port = core_->make_port<Out>();
+    auto body = [core, index, serial, in_port, out_port, fn = std::move(fn)](
                     const detail::Envelope<T>& in) mutable -> detail::Envelope<Out> {
       detail::tsan_acquire(&in);
       detail::FrameContext* ctx = in.ctx;
-      if (ctx->trace.failed || !in.value) return detail::Envelope<Out>(ctx);
+      std::optional<T>& value = in_port->at(ctx);
+      if (ctx->trace.failed || !value) {
+        value.reset();
+        return detail::Envelope<Out>(ctx);
+      }
       // A serial body's calls are ordered inside libtbb; tell TSan. (Not for
       // a parallel body: that would hide races between its calls.)
       if (serial) detail::tsan_acquire(&fn);
       Span& span = ctx->trace.spans[static_cast<std::size_t>(index)];
       span.thread = trace_thread_id();
+      const bool cpu = core->options.trace.cpu_time;
+      const std::int64_t cpu0 = cpu ? thread_cpu_ns() : 0;
       span.begin_ns = monotonic_ns();
-      std::optional<Out> out;
       try {
-        out.emplace(fn(*in.value));
+        out_port->at(ctx).emplace(fn(*value));
       } catch (const std::exception& e) {
         core->fail(ctx, index, e.what());
       } catch (...) {
         core->fail(ctx, index, "unknown exception");
       }
       // The input is not needed any more: free its buffers early.
-      in.value.reset();
+      value.reset();
       span.end_ns = monotonic_ns();
+      if (cpu) span.cpu_ns = thread_cpu_ns() - cpu0;
       if (serial) detail::tsan_release(&fn);
-      return out ? detail::Envelope<Out>(ctx, std::move(*out)) : detail::Envelope<Out>(ctx);
+      return detail::Envelope<Out>(ctx);
+    };
+    auto shared = std::make_shared<decltype(body)>(std::move(body));
+    in_port->run_inline = [shared, out_port](const detail::Envelope<T>& in) {
+      const detail::Envelope<Out> out = (*shared)(in);
+      out_port->run_inline(out);
     };
     using Node = tbb::flow::function_node<detail::Envelope<T>, detail::Envelope<Out>>;
-    auto node = std::make_unique<Node>(core_->graph, concurrency, std::move(body));
+    auto node =
+        std::make_unique<Node>(*core_->graph, concurrency, [shared](const detail::Envelope<T>& in) {
+          // Before reading `shared` (see the sink).
+          detail::tsan_acquire(&in);
+          return (*shared)(in);
+        });
     Node* raw = node.get();
     connect(*node, serial);
     core_->nodes.push_back(std::move(node));
-    // A parallel stage of concurrency 1 keeps a FIFO order; wider ones do not.
-    return Stage<Out>(core_, nullptr, raw, serial || (concurrency == 1 && ordered_));
+    // No function_node keeps its outputs in order, not even a serial one: it
+    // releases its concurrency (spawning the next queued call) before it
+    // passes its output on, so another worker can overtake it.
+    return Stage<Out>(core_, nullptr, raw, out_port, false);
   }
 
   // Links this port to `next`, through a sequencer if `next` needs order and
-  // a parallel stage came before it.
+  // any stage came before it.
   void connect(tbb::flow::receiver<detail::Envelope<T>>& next, bool needs_order) {
     tbb::flow::receiver<detail::Envelope<T>>* target = &next;
     if (needs_order && !ordered_) {
       using Seq = tbb::flow::sequencer_node<detail::Envelope<T>>;
-      auto seq = std::make_unique<Seq>(core_->graph, [](const detail::Envelope<T>& e) {
+      auto seq = std::make_unique<Seq>(*core_->graph, [](const detail::Envelope<T>& e) {
         detail::tsan_acquire(&e);
-        return static_cast<std::size_t>(e.ctx->trace.seq);
+        // Frames run inline never enter the graph: number only the others.
+        return static_cast<std::size_t>(e.ctx->graph_seq);
       });
       tbb::flow::make_edge(*seq, next);
       target = seq.get();
@@ -495,7 +603,8 @@ class Stage {
   detail::PipelineCore* core_;
   detail::Source<T>* source_;                    // set for the source's own port
   tbb::flow::sender<detail::Envelope<T>>* out_;  // set for a stage's port
-  bool ordered_;                                 // frames leave in admission order
+  detail::Port<T>* port_;                        // where this port's values wait
+  bool ordered_;  // frames leave in admission order (only the source's port)
   bool continued_ = false;
 };
 
@@ -519,7 +628,7 @@ class Pipeline {
     core_->source = std::move(src);
     core_->add_stage(std::move(name));
     // The source's own port is "ordered": the pump admits one frame at a time.
-    return {Feed<T>(raw), Stage<T>(core_.get(), raw, nullptr, true)};
+    return {Feed<T>(raw), Stage<T>(core_.get(), raw, nullptr, raw->port(), true)};
   }
 
   // Begins admitting frames. The chain must end in a sink.

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
+#include <ctime>
 #include <ostream>
 
 namespace hullcap {
@@ -18,6 +19,18 @@ std::uint32_t trace_thread_id() {
   static std::atomic<std::uint32_t> next{0};
   thread_local const std::uint32_t id = next.fetch_add(1, std::memory_order_relaxed);
   return id;
+}
+
+std::int64_t thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
 }
 
 namespace {
@@ -95,7 +108,10 @@ void TraceOptions::check() const {
 }
 
 TraceCollector::TraceCollector(std::vector<std::string> stage_names, const TraceOptions& options)
-    : names_(std::move(stage_names)), options_(options), stage_hist_(names_.size()) {
+    : names_(std::move(stage_names)),
+      options_(options),
+      stage_hist_(names_.size()),
+      stage_cpu_hist_(options.cpu_time ? names_.size() : 0) {
   options_.check();
   HULLCAP_CHECK(static_cast<int>(names_.size()) <= kMaxTraceStages, "{} stages, at most {}",
                 names_.size(), kMaxTraceStages);
@@ -114,6 +130,8 @@ void TraceCollector::add_frame(const TraceRecord& r) {
   for (std::size_t i = 0; i < names_.size(); ++i) {
     const Span& s = r.spans[i];
     if (s.begin_ns != 0) stage_hist_[i].add(s.end_ns - s.begin_ns);
+    if (i < stage_cpu_hist_.size() && s.begin_ns != 0 && s.cpu_ns >= 0)
+      stage_cpu_hist_[i].add(s.cpu_ns);
   }
   if (records_.size() < options_.max_records) records_.push_back(r);
 }
@@ -147,21 +165,29 @@ TraceSummary TraceCollector::summary() const {
   s.ring_wait = stats_of("ring_wait", ring_hist_);
   for (std::size_t i = 0; i < names_.size(); ++i)
     s.stages.push_back(stats_of(names_[i], stage_hist_[i]));
+  for (std::size_t i = 0; i < stage_cpu_hist_.size(); ++i)
+    s.stage_cpu.push_back(stats_of(names_[i], stage_cpu_hist_[i]));
   return s;
 }
 
 nlohmann::json to_json(const TraceSummary& s) {
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& st : s.stages) stages.push_back(stats_json(st));
-  return {{"frames", s.frames},
-          {"failed", s.failed},
-          {"drops", s.drops},
-          {"errors", s.errors},
-          {"seconds", s.seconds},
-          {"fps", s.fps},
-          {"end_to_end", stats_json(s.end_to_end)},
-          {"ring_wait", stats_json(s.ring_wait)},
-          {"stages", stages}};
+  nlohmann::json j = {{"frames", s.frames},
+                      {"failed", s.failed},
+                      {"drops", s.drops},
+                      {"errors", s.errors},
+                      {"seconds", s.seconds},
+                      {"fps", s.fps},
+                      {"end_to_end", stats_json(s.end_to_end)},
+                      {"ring_wait", stats_json(s.ring_wait)},
+                      {"stages", stages}};
+  if (!s.stage_cpu.empty()) {
+    nlohmann::json cpu = nlohmann::json::array();
+    for (const auto& st : s.stage_cpu) cpu.push_back(stats_json(st));
+    j["stage_cpu"] = cpu;
+  }
+  return j;
 }
 
 void TraceCollector::write_chrome_trace(std::ostream& out) const {

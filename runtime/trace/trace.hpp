@@ -19,12 +19,21 @@ inline constexpr int kMaxTraceStages = 16;
 // A small dense id for the calling thread (0, 1, 2, ... in order of first use).
 std::uint32_t trace_thread_id();
 
+// CPU time the calling thread has used [ns] (CLOCK_THREAD_CPUTIME_ID).
+std::int64_t thread_cpu_ns();
+// CPU time the whole process has used, user + system [s].
+double process_cpu_seconds();
+
 // One stage's work on one frame, CLOCK_MONOTONIC ns. A span whose begin_ns is
 // 0 was not run (the stage was skipped because an earlier one failed).
 struct Span {
   std::int64_t begin_ns = 0;
   std::int64_t end_ns = 0;
   std::uint32_t thread = 0;  // trace_thread_id() of the thread that ran it
+  // CPU time of that thread inside the span [ns]; -1 when not measured
+  // (TraceOptions::cpu_time off). Work a stage hands to other threads (a
+  // nested parallel_for) is not in it.
+  std::int64_t cpu_ns = -1;
 };
 
 // Everything timed about one frame set. Written by one stage at a time (the
@@ -82,6 +91,9 @@ struct TraceSummary {
   LatencyStats end_to_end;
   LatencyStats ring_wait;
   std::vector<LatencyStats> stages;  // in pipeline order
+  // With TraceOptions::cpu_time: CPU time of each stage's own thread per
+  // frame, in pipeline order (the source's entry is empty); else empty.
+  std::vector<LatencyStats> stage_cpu;
 };
 nlohmann::json to_json(const TraceSummary& summary);
 
@@ -98,6 +110,10 @@ struct TraceEvent {
 struct TraceOptions {
   std::size_t max_records = 0;     // frame records kept for write_chrome_trace [count]; 0 = none
   std::size_t max_events = 10000;  // drop / error events kept [count]
+  // Measure each stage's thread CPU time (two clock reads per stage and
+  // frame, about 0.1-0.5 µs each): for stages of milliseconds, not for the
+  // runtime's own overhead figures.
+  bool cpu_time = false;
   void check() const;
 };
 
@@ -127,6 +143,7 @@ class TraceCollector {
   std::vector<std::string> names_;
   TraceOptions options_;
   std::vector<LatencyHistogram> stage_hist_;
+  std::vector<LatencyHistogram> stage_cpu_hist_;
   LatencyHistogram e2e_hist_;
   LatencyHistogram ring_hist_;
   std::vector<TraceRecord> records_;

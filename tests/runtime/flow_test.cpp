@@ -5,8 +5,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <future>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -295,6 +297,146 @@ TEST(Pipeline, DestructorMidRunDrainsWithoutHanging) {
   }
   EXPECT_GE(static_cast<std::uint64_t>(sunk.load()), admitted);
   EXPECT_GT(sunk.load(), 0);
+}
+
+// One frame at a time from a producer thread: each push waits until the
+// previous frame left the sink, as a camera at a low frame rate.
+struct OneAtATime {
+  std::mutex mutex;
+  std::condition_variable cv;
+  int done = 0;
+  void mark() {
+    std::lock_guard lock(mutex);
+    ++done;
+    cv.notify_all();
+  }
+  void wait_for(int n) {
+    std::unique_lock lock(mutex);
+    cv.wait(lock, [&] { return done >= n; });
+  }
+};
+
+TEST(Pipeline, CheapFramesRunOnTheAdmittingThreadWhenTheGraphIsEmpty) {
+  PipelineOptions o = options(SourcePolicy::kLive, 4);
+  o.inline_budget_us = 1'000'000;  // any cost counts as cheap: the test is not timed
+  Pipeline pipe(o);
+  auto [feed, frames] = pipe.source<int>("camera");
+  std::vector<std::thread::id> stage_threads, sink_threads;
+  auto a = frames.parallel("work", 2, [](const int& v) { return v; });
+  auto b = a.serial("record", [&](const int& v) {
+    stage_threads.push_back(std::this_thread::get_id());
+    return v;
+  });
+  OneAtATime gate;
+  std::vector<int> seen;
+  b.sink("sink", [&](const FrameStatus&, const int* v) {
+    seen.push_back(*v);
+    sink_threads.push_back(std::this_thread::get_id());
+    gate.mark();
+  });
+  pipe.start();
+  constexpr int kFrames = 40;
+  std::thread producer([&, f = feed]() mutable {
+    for (int i = 0; i < kFrames; ++i) {
+      EXPECT_EQ(f.push(static_cast<std::uint64_t>(i), monotonic_ns(), i), PushResult::kAccepted);
+      gate.wait_for(i + 1);
+    }
+  });
+  producer.join();
+  pipe.stop();
+  pipe.wait();
+  ASSERT_EQ(seen.size(), static_cast<std::size_t>(kFrames));
+  for (int i = 0; i < kFrames; ++i) EXPECT_EQ(seen[static_cast<std::size_t>(i)], i);
+  // The first frame has no cost estimate yet and goes to a worker; so may
+  // the second, if it comes before the first one's finish() made the
+  // estimate. Every later one runs inline: pushed while the frame before it
+  // is at the sink, it waits for that sink's own pump, on a thread already
+  // awake, instead of waking another; then each frame finds the graph empty.
+  EXPECT_GE(pipe.counters().inlined, static_cast<std::uint64_t>(kFrames - 2));
+  // One thread ran all of an inline frame: the producer, or the worker that
+  // finished the frame before it.
+  for (int i = 1; i < kFrames; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    EXPECT_EQ(stage_threads[k], sink_threads[k]) << "frame " << i;
+  }
+  EXPECT_EQ(pipe.summary().frames, static_cast<std::uint64_t>(kFrames));
+}
+
+TEST(Pipeline, ZeroInlineBudgetAlwaysHandsOffToTheGraph) {
+  PipelineOptions o = options(SourcePolicy::kReplay, 2);
+  o.inline_budget_us = 0;
+  Pipeline pipe(o);
+  auto [feed, frames] = pipe.source<int>("src");
+  std::vector<std::thread::id> threads;
+  auto a = frames.serial("record", [&](const int& v) {
+    threads.push_back(std::this_thread::get_id());
+    return v;
+  });
+  OneAtATime gate;
+  a.sink("sink", [&](const FrameStatus&, const int*) { gate.mark(); });
+  pipe.start();
+  constexpr int kFrames = 10;
+  std::thread::id producer_id;
+  std::thread producer([&, f = feed]() mutable {
+    producer_id = std::this_thread::get_id();
+    for (int i = 0; i < kFrames; ++i) {
+      f.push(static_cast<std::uint64_t>(i), monotonic_ns(), i);
+      gate.wait_for(i + 1);
+    }
+  });
+  producer.join();
+  pipe.stop();
+  pipe.wait();
+  EXPECT_EQ(pipe.counters().inlined, 0u);
+  ASSERT_EQ(threads.size(), static_cast<std::size_t>(kFrames));
+  for (const auto& t : threads) EXPECT_NE(t, producer_id);
+}
+
+TEST(Pipeline, InlineAndGraphFramesMixInOrderWithOneStageState) {
+  PipelineOptions o = options(SourcePolicy::kReplay, 4);
+  o.inline_budget_us = 1000;
+  Pipeline pipe(o);
+  auto [feed, frames] = pipe.source<int>("src");
+  // Bursts of 5 frames; the first frame of every 4th burst costs more than
+  // the budget, so the frames after it go to the graph (several in flight,
+  // finishing out of order in the parallel stage) until the estimate has
+  // decayed, and the later bursts run inline again.
+  constexpr int kBurst = 5, kBursts = 24;
+  auto a = frames.parallel("uneven", 3, [](const int& v) {
+    if (v % (4 * kBurst) == 0) spin_us(3000);
+    return v;
+  });
+  int last = -1;
+  bool in_order = true;
+  auto b = a.serial("stateful", [&](const int& v) {
+    in_order = in_order && v == last + 1;
+    last = v;
+    return v;
+  });
+  OneAtATime gate;
+  std::vector<int> seen;
+  b.sink("sink", [&](const FrameStatus& s, const int* v) {
+    ASSERT_FALSE(s.failed);
+    seen.push_back(*v);
+    gate.mark();
+  });
+  pipe.start();
+  std::thread producer([&, f = feed]() mutable {
+    for (int i = 0; i < kBurst * kBursts; ++i) {
+      f.push(static_cast<std::uint64_t>(i), monotonic_ns(), i);
+      if (i % kBurst == kBurst - 1) gate.wait_for(i + 1);
+    }
+  });
+  producer.join();
+  pipe.stop();
+  pipe.wait();
+  EXPECT_TRUE(in_order);
+  ASSERT_EQ(seen.size(), static_cast<std::size_t>(kBurst * kBursts));
+  for (int i = 0; i < kBurst * kBursts; ++i) EXPECT_EQ(seen[static_cast<std::size_t>(i)], i);
+  const PipelineCounters k = pipe.counters();
+  EXPECT_GT(k.inlined, 0u);
+  EXPECT_LT(k.inlined, static_cast<std::uint64_t>(kBurst * kBursts));
+  EXPECT_LE(k.max_in_flight_seen, 4u);
 }
 
 TEST(Pipeline, DestroyedBeforeStartIsFine) {
