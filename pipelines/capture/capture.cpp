@@ -1,6 +1,7 @@
 #include "pipelines/capture/capture.hpp"
 
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 namespace hullcap {
 
@@ -206,6 +207,19 @@ flow::Stage<PoseFrame> CaptureChain::wire(flow::Stage<CameraFrames>& frames) {
   auto sets = hulls.parallel("visibility", visibility_on_gl_ ? 1 : n,
                              [this](const HullFrame& h) { return visibility(h); });
   return sets.serial("track", [this](const SetsFrame& s) { return track(s); });
+}
+
+nlohmann::ordered_json cpu_json(const TraceSummary& summary, double cpu_s, int frames) {
+  nlohmann::ordered_json j;
+  j["process_s"] = cpu_s;
+  j["ms_per_frame"] = frames > 0 ? cpu_s * 1e3 / frames : 0.0;
+  j["cores_busy"] = summary.seconds > 0 ? cpu_s / summary.seconds : 0.0;
+  nlohmann::ordered_json stages = nlohmann::ordered_json::object();
+  for (std::size_t i = 1; i < summary.stage_cpu.size(); ++i) {
+    stages[summary.stage_cpu[i].name] = summary.stage_cpu[i].mean_ms;
+  }
+  j["stage_ms_per_frame"] = stages;
+  return j;
 }
 
 }  // namespace hullcap

@@ -13,6 +13,7 @@
 #include "runtime/geometry/camera.hpp"
 
 #include <tbb/concurrent_queue.h>
+#include <nlohmann/json_fwd.hpp>
 
 #include <array>
 #include <condition_variable>
@@ -161,5 +162,11 @@ class CaptureChain {
   std::string carver_name_;
   std::string visibility_name_;
 };
+
+// The CPU figures of a run for summary.json: the process's CPU time over the
+// pipeline (cpu_s, all threads) per frame, and each stage's CPU per frame
+// (mean of its thread's CPU time; work it hands to other threads, such as a
+// nested parallel_for, is in the process figure only).
+nlohmann::ordered_json cpu_json(const TraceSummary& summary, double cpu_s, int frames);
 
 }  // namespace hullcap

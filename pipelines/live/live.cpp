@@ -17,6 +17,9 @@ void LiveOptions::check() const {
   if (max_in_flight < 1 || max_in_flight > 64) {
     throw Error(fmt::format("live: max_in_flight must be in 1..64, got {}", max_in_flight));
   }
+  if (threads < 0 || threads > 256) {
+    throw Error(fmt::format("live: threads must be in 0..256, got {}", threads));
+  }
 }
 
 LiveResult run_live(const StudioSource& source, const LiveOptions& options) {
@@ -56,6 +59,8 @@ LiveResult run_live(const StudioSource& source, const LiveOptions& options) {
   popts.ring_capacity = 4;
   popts.live_max_waiting = 1;
   popts.trace.max_records = options.trace_frames;
+  popts.trace.cpu_time = true;  // stages of milliseconds: the clock reads are noise
+  popts.threads = options.threads;
   PoolOptions pool_opts;
   pool_opts.name = "camera";
   pool_opts.block_bytes = static_cast<std::size_t>(max_w) * max_h * 3;
@@ -105,6 +110,7 @@ LiveResult run_live(const StudioSource& source, const LiveOptions& options) {
     if (options.progress) options.progress(rec.frame + 1, count);
   });
 
+  const double cpu0 = process_cpu_seconds();
   pipe.start();
   const std::int64_t t0 = monotonic_ns();
   std::thread camera([&] {
@@ -165,6 +171,7 @@ LiveResult run_live(const StudioSource& source, const LiveOptions& options) {
   camera.join();
   pipe.wait();
   result.seconds = static_cast<double>(monotonic_ns() - t0) * 1e-9;
+  result.cpu_s = process_cpu_seconds() - cpu0;
   poses_file.close();
 
   result.summary = pipe.summary();
@@ -189,6 +196,7 @@ LiveResult run_live(const StudioSource& source, const LiveOptions& options) {
   s["carver"] = chain.carver_name();
   s["visibility"] = chain.visibility_name();
   s["latency"] = to_json(result.summary);
+  s["cpu"] = cpu_json(result.summary, result.cpu_s, result.posed);
   if (result.eval) {
     s["accuracy"] = {{"mpjpe_mm", result.eval->mpjpe_mm},
                      {"pck100", result.eval->pck100},

@@ -21,6 +21,7 @@ struct LiveOptions {
   CaptureOptions capture;
   int frames = -1;        // frames the source delivers [count]; -1 = the whole clip
   int max_in_flight = 3;  // frame sets in the graph at once [count]
+  int threads = 0;        // worker threads of the pipeline [count]; 0 = hardware threads
   // Render every frame before starting, so the camera thread costs nothing
   // while running (as a real camera); false = render on the camera thread in
   // real time, competing with the pipeline for the CPU.
@@ -37,6 +38,7 @@ struct LiveResult {
   int pool_misses = 0;   // frames not captured: no free pooled buffer
   int late_frames = 0;   // frames the camera thread delivered after their slot
   double seconds = 0;    // wall time of the run
+  double cpu_s = 0;      // CPU time of the whole process over the run [s]
   TraceSummary summary;
   std::optional<EvalReport> eval;  // over the frames that were posed
   PoolStats pool;

@@ -18,6 +18,9 @@ void OfflineOptions::check() const {
   if (max_in_flight < 1 || max_in_flight > 64) {
     throw Error(fmt::format("offline: max_in_flight must be in 1..64, got {}", max_in_flight));
   }
+  if (threads < 0 || threads > 256) {
+    throw Error(fmt::format("offline: threads must be in 0..256, got {}", threads));
+  }
   if (first_frame < 0) throw Error("offline: first_frame must be >= 0");
   if (frames < -1 || frames == 0) throw Error("offline: frames must be -1 (all) or positive");
 }
@@ -122,6 +125,8 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
   popts.max_in_flight = options.max_in_flight;
   popts.policy = flow::SourcePolicy::kReplay;
   popts.trace.max_records = options.trace_frames;
+  popts.trace.cpu_time = true;  // stages of milliseconds: the clock reads are noise
+  popts.threads = options.threads;
   flow::Pipeline pipe(popts);
   auto [feed, frames] = pipe.source<CameraFrames>("take");
   auto poses = chain.wire(frames);
@@ -159,6 +164,7 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
     if (options.progress) options.progress(done, count);
   });
 
+  const double cpu0 = process_cpu_seconds();
   pipe.start();
   std::exception_ptr producer_error;
   std::thread producer([&] {
@@ -189,6 +195,7 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
   });
   producer.join();
   pipe.wait();
+  result.cpu_s = process_cpu_seconds() - cpu0;
   if (producer_error) std::rethrow_exception(producer_error);
   poses_file.close();
   if (!poses_file)
@@ -220,6 +227,7 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
                        {"init", result.init_frames},
                        {"failed", result.failed_frames}};
   summary["latency"] = to_json(result.summary);
+  summary["cpu"] = cpu_json(result.summary, result.cpu_s, result.frames);
 
   if (!input.truth.empty()) {
     std::vector<TruthRecord> window(input.truth.begin() + first,

@@ -40,6 +40,7 @@ struct OfflineOptions {
   CaptureOptions capture;
   bool stream = false;              // decode frames while running instead of into memory first
   int max_in_flight = 4;            // frame sets in the graph at once [count]
+  int threads = 0;                  // worker threads of the pipeline [count]; 0 = hardware threads
   int first_frame = 0;              // first frame of the take to process
   int frames = -1;                  // frames to process [count]; -1 = to the end
   std::size_t trace_frames = 2000;  // frames kept in trace.json [count]
@@ -53,6 +54,7 @@ struct OfflineResult {
   double decode_s = 0;    // time to decode (or render) the frames into memory (0 with stream)
   double pipeline_s = 0;  // first admission to last pose [s]
   double fps = 0;         // poses per second of the pipeline itself
+  double cpu_s = 0;       // CPU time of the whole process while the pipeline ran [s]
   TraceSummary summary;
   std::optional<EvalReport> eval;  // when the take has truth.jsonl
   int tracking_frames = 0, lost_frames = 0, init_frames = 0, failed_frames = 0;

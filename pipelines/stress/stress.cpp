@@ -8,8 +8,6 @@
 
 #include <tbb/info.h>
 
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cstring>
 #include <ostream>
@@ -39,15 +37,6 @@ void StressOptions::check() const {
 }
 
 namespace {
-
-double process_cpu_seconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  auto sec = [](const timeval& t) {
-    return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) * 1e-6;
-  };
-  return sec(u.ru_utime) + sec(u.ru_stime);
-}
 
 void burn_us(int us) {
   if (us <= 0) return;

@@ -26,10 +26,30 @@ struct RunArgs {
   bool stream = false;
   int parallel = 2;
   int in_flight = 4;
+  int threads = 0;
   int frames = -1;
   bool progress = true;
   bool filter = false;
 };
+
+// Per stage: wall latency percentiles and, when measured, the mean CPU time
+// of the stage's own thread per frame.
+void print_stages(const TraceSummary& s) {
+  for (std::size_t i = 0; i < s.stages.size(); ++i) {
+    const LatencyStats& st = s.stages[i];
+    if (i > 0 && i < s.stage_cpu.size()) {
+      std::printf("stage %-10s p50_ms=%.3f p99_ms=%.3f cpu_ms=%.3f\n", st.name.c_str(), st.p50_ms,
+                  st.p99_ms, s.stage_cpu[i].mean_ms);
+    } else {
+      std::printf("stage %-10s p50_ms=%.3f p99_ms=%.3f\n", st.name.c_str(), st.p50_ms, st.p99_ms);
+    }
+  }
+}
+
+void print_cpu(double cpu_s, int frames, double seconds) {
+  std::printf("cpu: %.2f s for the process, %.2f ms per frame, %.2f cores busy\n", cpu_s,
+              frames > 0 ? cpu_s * 1e3 / frames : 0.0, seconds > 0 ? cpu_s / seconds : 0.0);
+}
 
 void progress_bar(int done, int total) {
   if (total <= 0) return;
@@ -51,12 +71,12 @@ int run_live_studio(const RunArgs& a, const CaptureOptions& capture, bool bar) {
   opt.out = a.out;
   opt.capture = capture;
   opt.max_in_flight = a.in_flight;
+  opt.threads = a.threads;
   if (bar) opt.progress = progress_bar;
   spdlog::info("live: {} at {} fps -> {}", studio.name, studio.source->fps(), a.out);
   const LiveResult r = run_live(*studio.source, opt);
-  for (const auto& s : r.summary.stages) {
-    std::printf("stage %-10s p50_ms=%.3f p99_ms=%.3f\n", s.name.c_str(), s.p50_ms, s.p99_ms);
-  }
+  print_stages(r.summary);
+  print_cpu(r.cpu_s, r.posed, r.seconds);
   std::printf("delivered=%d posed=%d drops=%d pool_misses=%d late=%d\n", r.delivered, r.posed,
               r.source_drops, r.pool_misses, r.late_frames);
   const double fps = r.seconds > 0 ? r.posed / r.seconds : 0.0;
@@ -93,6 +113,10 @@ HULLCAP_COMMAND(
       app.add_option("--in-flight", a->in_flight, "frame sets in the pipeline at once")
           ->check(CLI::Range(1, 64))
           ->capture_default_str();
+      app.add_option("--threads", a->threads,
+                     "worker threads of the pipeline; 0 = one per hardware thread")
+          ->check(CLI::Range(0, 256))
+          ->capture_default_str();
       app.add_option("--frames", a->frames, "frames to process (default: all)");
       app.add_flag("--filter", a->filter, "One-Euro smoothing of the output joints");
       app.add_flag("!--no-progress", a->progress, "no progress bar");
@@ -110,6 +134,7 @@ HULLCAP_COMMAND(
         opt.out = a->out;
         opt.stream = a->stream;
         opt.max_in_flight = a->in_flight;
+        opt.threads = a->threads;
         opt.frames = a->frames;
         opt.capture = capture;
         if (bar) opt.progress = progress_bar;
@@ -128,9 +153,8 @@ HULLCAP_COMMAND(
                     r.visibility.c_str(), r.decode_s);
         std::printf("states: tracking=%d init=%d lost=%d failed=%d\n", r.tracking_frames,
                     r.init_frames, r.lost_frames, r.failed_frames);
-        for (const auto& s : r.summary.stages) {
-          std::printf("stage %-10s p50_ms=%.3f p99_ms=%.3f\n", s.name.c_str(), s.p50_ms, s.p99_ms);
-        }
+        print_stages(r.summary);
+        print_cpu(r.cpu_s, r.frames, r.pipeline_s);
         if (r.eval) {
           std::printf("mpjpe_mm=%.1f pck100=%.4f (hullcap eval for the per-joint table)\n",
                       r.eval->mpjpe_mm, r.eval->pck100);
