@@ -33,6 +33,8 @@ void StressOptions::check() const {
   flow::PipelineOptions p;
   p.max_in_flight = in_flight;
   p.ring_capacity = ring_capacity;
+  p.threads = threads;
+  p.inline_budget_us = inline_budget_us;
   p.check();
 }
 
@@ -80,6 +82,8 @@ StressResult run_stress(const StressOptions& o, std::ostream* trace_out) {
   popts.max_in_flight = o.in_flight;
   popts.ring_capacity = o.ring_capacity;
   popts.policy = o.policy;
+  popts.threads = o.threads;
+  popts.inline_budget_us = o.inline_budget_us;
   popts.trace.max_records = trace_out != nullptr ? o.trace_records : 0;
   flow::Pipeline pipe(popts);
 

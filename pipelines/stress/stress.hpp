@@ -20,11 +20,16 @@ struct StressOptions {
   int carve_cost_us = 0;  // busy work of the carving stand-in per frame set [µs]
   int track_cost_us = 0;  // busy work of the (serial) tracker stand-in per frame set [µs]
   flow::SourcePolicy policy = flow::SourcePolicy::kLive;
-  int in_flight = 4;              // frame sets in the graph at once [count]
-  int ring_capacity = 8;          // source ring slots [count], power of two
-  int width = 640;                // image width [px]
-  int height = 480;               // image height [px]
-  int concurrency = 0;            // parallel stages' concurrency [count]; 0 = TBB's default
+  int in_flight = 4;      // frame sets in the graph at once [count]
+  int ring_capacity = 8;  // source ring slots [count], power of two
+  int width = 640;        // image width [px]
+  int height = 480;       // image height [px]
+  int concurrency = 0;    // parallel stages' concurrency [count]; 0 = TBB's default
+  int threads = 0;        // worker threads of the pipeline [count]; 0 = hardware threads
+  // Frames whose stages recently cost at most this [µs] run on the thread
+  // that admits them when the graph is empty; 0 = always hand off (see
+  // flow::PipelineOptions::inline_budget_us).
+  int inline_budget_us = flow::PipelineOptions{}.inline_budget_us;
   std::size_t trace_records = 0;  // frame records kept for a Chrome trace [count]
   // Throws hullcap::Error naming the bad field.
   void check() const;

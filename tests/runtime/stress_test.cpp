@@ -30,6 +30,17 @@ TEST(Stress, ReplayProcessesEveryFrameInOrder) {
   EXPECT_LE(r.counters.max_in_flight_seen, 4u);
 }
 
+TEST(Stress, EveryFrameGoesThroughTheGraphWithoutAnInlineBudget) {
+  StressOptions o = short_run(flow::SourcePolicy::kReplay);
+  o.inline_budget_us = 0;
+  const StressResult r = run_stress(o);
+  EXPECT_GT(r.produced, 0u);
+  EXPECT_EQ(r.summary.frames, r.produced);
+  EXPECT_EQ(r.counters.inlined, 0u);
+  EXPECT_EQ(r.order_errors, 0u);
+  EXPECT_EQ(r.pool.in_use, 0u);
+}
+
 TEST(Stress, LiveDropsWhenTheTrackerIsTooSlow) {
   StressOptions o = short_run(flow::SourcePolicy::kLive);
   o.track_cost_us = 2000;  // at most ~500 frame sets/s get through

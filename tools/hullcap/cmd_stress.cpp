@@ -82,6 +82,13 @@ HULLCAP_COMMAND(
       app.add_option("--concurrency", o.concurrency,
                      "concurrency of the parallel stages; 0 = number of hardware threads")
           ->capture_default_str();
+      app.add_option("--threads", o.threads, "worker threads of the pipeline; 0 = hardware threads")
+          ->capture_default_str();
+      app.add_option("--inline-us", o.inline_budget_us,
+                     "frames whose stages recently took at most this many µs run on the thread "
+                     "that admits them while the graph is empty (no worker wake-up); 0 = always "
+                     "hand off to a worker")
+          ->capture_default_str();
       app.add_option("--trace", a->trace_file, "write Chrome trace-event JSON here (Perfetto)");
       app.add_option("--summary", a->summary_file, "write the summary as JSON here");
       return [a] {
@@ -114,6 +121,7 @@ HULLCAP_COMMAND(
           j["pool_misses"] = r.pool_misses;
           j["order_errors"] = r.order_errors;
           j["cpu_us_per_frame_set"] = r.cpu_us_per_frame_set;
+          j["inlined"] = r.counters.inlined;
           out << j.dump(2) << "\n";
           if (!out)
             throw hullcap::Error(fmt::format("--summary: cannot write '{}'", a->summary_file));
@@ -123,6 +131,8 @@ HULLCAP_COMMAND(
                    r.produced, s.frames, s.failed, s.drops, r.pool_misses);
         fmt::print("throughput: {:.1f} frame sets/s over {:.3f} s; max in flight {} of {}\n", s.fps,
                    s.seconds, r.counters.max_in_flight_seen, opts.in_flight);
+        fmt::print("inline: {} of {} frame sets ran on the admitting thread (budget {} µs)\n",
+                   r.counters.inlined, s.frames, opts.inline_budget_us);
         fmt::print("cpu: {:.3f} s for the process, {:.1f} µs per frame set; wall {:.3f} s\n",
                    r.cpu_seconds, r.cpu_us_per_frame_set, r.wall_seconds);
         fmt::print("pool: {} blocks of {} bytes, high water {}, exhausted {}\n", r.pool.block_count,
