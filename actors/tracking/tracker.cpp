@@ -124,6 +124,8 @@ void Tracker::reset() {
   face_ = {};
 }
 
+void Tracker::reserve(const GridSpec& grid) { labeler_.prepare(grid); }
+
 void Tracker::set_body(double stature) {
   const TrackerOptions& o = options_;
   body_.stature = stature;

@@ -181,6 +181,9 @@ class Tracker {
   PoseResult update(const TrackerInput& input);
   // Forgets the track: the next frame initialises again.
   void reset();
+  // Allocates the scratch for frames on grid now (start-up), so that the
+  // first frame does not pay for it; optional, update() allocates if needed.
+  void reserve(const GridSpec& grid);
   [[nodiscard]] const TrackerOptions& options() const { return options_; }
 
  private:

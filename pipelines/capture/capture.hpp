@@ -150,6 +150,8 @@ class CaptureChain {
   [[nodiscard]] const CaptureOptions& options() const { return options_; }
 
  private:
+  void warm_up(const std::vector<std::vector<cv::Mat>>& backgrounds);
+
   CaptureOptions options_;
   Rig rig_;
   InstancePool<MaskSetSegmenter> segmenters_;

@@ -34,10 +34,11 @@ class ComponentLabeler {
   // Labels the 26-connected components of ids (sorted or not, no duplicates)
   // on grid. Components smaller than min_size voxels are dropped.
   void label(const GridSpec& grid, VoxelSpan ids, Components& out, std::size_t min_size = 1);
-
- private:
+  // Allocates (and first-touches) the dense scratch volume for grid now
+  // rather than on the first label() call; a later call on the same grid is free.
   void prepare(const GridSpec& grid);
 
+ private:
   GridSpec grid_{};
   bool ready_ = false;
   std::uint32_t epoch_ = 0;
