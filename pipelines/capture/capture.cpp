@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <algorithm>
+
 namespace hullcap {
 
 void CaptureOptions::check() const {
@@ -129,7 +131,35 @@ CaptureChain::CaptureChain(const CaptureOptions& options, const Rig& rig,
       visibilities_.add(std::move(v.value()));
     }
   }
+  // Masks of every frame the chain can hold at once (each parallel stage's
+  // frames and those waiting between stages), so steady state allocates none.
+  std::size_t mask_bytes = 0;
+  for (const Camera& cam : rig_.cameras) {
+    mask_bytes = std::max(mask_bytes, static_cast<std::size_t>(cam.width) * cam.height);
+  }
+  PoolOptions po;
+  po.name = "masks";
+  po.block_bytes = std::max<std::size_t>(mask_bytes, 1);
+  po.block_count = 2 * static_cast<std::size_t>(rig_.size()) *
+                   static_cast<std::size_t>(3 * options_.parallel_frames + 2);
+  mask_pool_ = std::make_unique<BufferPool>(po);
   warm_up(backgrounds);
+}
+
+void CaptureChain::acquire_masks(MaskSet& masks, std::vector<PooledBuffer>& blocks) {
+  const auto n = static_cast<std::size_t>(rig_.size());
+  masks.silhouettes.assign(n, cv::Mat());
+  masks.skins.assign(n, cv::Mat());
+  blocks.clear();
+  for (std::size_t c = 0; c < n; ++c) {
+    const Camera& cam = rig_.cameras[c];
+    for (cv::Mat* m : {&masks.silhouettes[c], &masks.skins[c]}) {
+      PooledBuffer b = mask_pool_->try_acquire();
+      if (!b) continue;  // pool dry: the segmenter allocates this mask (counted)
+      *m = b.mutable_view(cam.height, cam.width, CV_8UC1);
+      blocks.push_back(std::move(b));
+    }
+  }
 }
 
 CaptureChain::~CaptureChain() = default;
@@ -189,6 +219,8 @@ MaskFrame CaptureChain::segment(const CameraFrames& in) {
   return segmenters_.with([&](MaskSetSegmenter& s) {
     std::vector<cv::Mat> frames(in.images.begin(), in.images.begin() + in.count);
     MaskSet masks;
+    std::vector<PooledBuffer> blocks;
+    acquire_masks(masks, blocks);
     s.segment(frames, masks);
     MaskFrame out;
     out.frame = in.frame;
@@ -197,6 +229,7 @@ MaskFrame CaptureChain::segment(const CameraFrames& in) {
     out.covered_cameras = masks.covered_count();
     out.silhouettes = std::move(masks.silhouettes);
     out.skins = std::move(masks.skins);
+    out.mask_blocks = std::move(blocks);
     return out;
   });
 }
@@ -206,6 +239,7 @@ HullFrame CaptureChain::carve(const MaskFrame& in) {
   out.frame = in.frame;
   out.t = in.t;
   out.skins = in.skins;
+  out.mask_blocks = in.mask_blocks;
   out.empty_cameras = in.empty_cameras;
   carvers_.with([&](Carver& c) {
     if (carve_on_gl_) {

@@ -11,6 +11,7 @@
 #include "runtime/flow/frame_set.hpp"
 #include "runtime/flow/pipeline.hpp"
 #include "runtime/geometry/camera.hpp"
+#include "runtime/pool/buffer_pool.hpp"
 
 #include <tbb/concurrent_queue.h>
 #include <nlohmann/json_fwd.hpp>
@@ -55,6 +56,9 @@ struct MaskFrame {
   std::vector<cv::Mat> skins;
   int empty_cameras = 0;    // cameras whose silhouette is empty
   int covered_cameras = 0;  // cameras (nearly) all foreground
+  // The pooled blocks the masks live in (the cv::Mat headers do not own
+  // them); empty for masks allocated because the pool ran dry.
+  std::vector<PooledBuffer> mask_blocks;
 };
 
 // Message: the carved hull, with the skin masks visibility needs.
@@ -63,6 +67,7 @@ struct HullFrame {
   double t = 0;
   Occupancy hull;
   std::vector<cv::Mat> skins;
+  std::vector<PooledBuffer> mask_blocks;  // keep the pooled skin masks alive
   int empty_cameras = 0;
 };
 
@@ -148,9 +153,12 @@ class CaptureChain {
   [[nodiscard]] const std::string& carver_name() const { return carver_name_; }
   [[nodiscard]] const std::string& visibility_name() const { return visibility_name_; }
   [[nodiscard]] const CaptureOptions& options() const { return options_; }
+  // The mask pool's counters (exhausted = frames whose masks were allocated).
+  [[nodiscard]] PoolStats mask_pool_stats() const { return mask_pool_->stats(); }
 
  private:
   void warm_up(const std::vector<std::vector<cv::Mat>>& backgrounds);
+  void acquire_masks(MaskSet& masks, std::vector<PooledBuffer>& blocks);
 
   CaptureOptions options_;
   Rig rig_;
@@ -161,6 +169,7 @@ class CaptureChain {
   bool carve_on_gl_ = false;
   bool visibility_on_gl_ = false;
   Tracker tracker_;
+  std::unique_ptr<BufferPool> mask_pool_;  // silhouette and skin masks, one block each
   std::string carver_name_;
   std::string visibility_name_;
 };

@@ -4,6 +4,7 @@
 #include "runtime/motion/motion.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -120,6 +121,45 @@ TEST(LivePipeline, RunsInRealTimeAndAccountsForEveryFrame) {
   EXPECT_GE(r.seconds, 29.0 / 30.0);  // paced by the camera clock
   EXPECT_EQ(read_poses(opt.out / "poses.jsonl").size(), static_cast<std::size_t>(r.posed));
   EXPECT_EQ(r.pool.in_use, 0U);  // every camera buffer went back to its pool
+}
+
+// Steady state allocates no masks: the segmenter writes into pooled blocks,
+// which stay alive with the frame through carving and return afterwards.
+TEST(CaptureChain, MasksLiveInPooledBlocks) {
+  const StudioSource studio = small_studio(3);
+  const int n = studio.cameras();
+  std::vector<std::vector<cv::Mat>> backgrounds(static_cast<std::size_t>(n));
+  for (int c = 0; c < n; ++c) {
+    backgrounds[static_cast<std::size_t>(c)].resize(1);
+    studio.render_background(c, backgrounds[static_cast<std::size_t>(c)][0]);
+  }
+  CaptureChain chain(small_capture(), studio.rig(), backgrounds);
+  CameraFrames frames;
+  frames.count = n;
+  std::vector<cv::Mat> images(static_cast<std::size_t>(n));
+  studio.render(2, images);
+  for (int c = 0; c < n; ++c)
+    frames.images[static_cast<std::size_t>(c)] = images[static_cast<std::size_t>(c)];
+  const PoolStats before = chain.mask_pool_stats();
+  {
+    MaskFrame masks = chain.segment(frames);
+    ASSERT_EQ(masks.mask_blocks.size(), static_cast<std::size_t>(2 * n));
+    for (int c = 0; c < n; ++c) {
+      const auto i = static_cast<std::size_t>(c);
+      EXPECT_EQ(static_cast<const void*>(masks.silhouettes[i].data),
+                static_cast<const void*>(masks.mask_blocks[2 * i].data()));
+      EXPECT_EQ(static_cast<const void*>(masks.skins[i].data),
+                static_cast<const void*>(masks.mask_blocks[2 * i + 1].data()));
+      EXPECT_GT(cv::countNonZero(masks.silhouettes[i]), 0) << "camera " << c;
+    }
+    HullFrame hull = chain.carve(masks);
+    EXPECT_GT(hull.hull.count(), 0u);
+    EXPECT_EQ(chain.mask_pool_stats().in_use, static_cast<std::size_t>(2 * n));
+  }
+  const PoolStats after = chain.mask_pool_stats();
+  EXPECT_EQ(after.in_use, 0u);
+  EXPECT_EQ(after.exhausted, before.exhausted);
+  EXPECT_EQ(after.acquired - before.acquired, static_cast<std::uint64_t>(2 * n));
 }
 
 }  // namespace
