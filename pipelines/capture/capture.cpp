@@ -176,39 +176,15 @@ void CaptureChain::warm_up(const std::vector<std::vector<cv::Mat>>& backgrounds)
   // The negative of the empty scene: every pixel foreground, so segmentation
   // runs its clean-up and edge passes over whole images, the hull fills the
   // volume the cameras share and visibility fills its item buffers.
-  std::vector<cv::Mat> frames;
-  for (const auto& b : backgrounds) {
-    if (b.empty()) return;
-    cv::Mat negative;
-    cv::bitwise_not(b.front(), negative);
-    frames.push_back(negative);
+  CameraFrames frames;
+  frames.count = rig_.size();
+  for (std::size_t c = 0; c < backgrounds.size(); ++c) {
+    if (backgrounds[c].empty()) return;
+    cv::bitwise_not(backgrounds[c].front(), frames.images[c]);
   }
-  // A pool hands its instances out first in, first out: n calls visit each.
-  for (int i = 0; i < options_.parallel_frames; ++i) {
-    MaskSet masks;
-    segmenters_.with([&](MaskSetSegmenter& s) {
-      s.segment(frames, masks);
-      return 0;
-    });
-    Occupancy hull;
-    carvers_.with([&](Carver& c) {
-      if (carve_on_gl_) {
-        gl_thread_->run([&] { c.carve(rig_, masks.silhouettes, hull); });
-      } else {
-        c.carve(rig_, masks.silhouettes, hull);
-      }
-      return 0;
-    });
-    ReconstructionSets sets;
-    visibilities_.with([&](Visibility& v) {
-      if (visibility_on_gl_) {
-        gl_thread_->run([&] { v.compute(rig_, hull, masks.skins, sets); });
-      } else {
-        v.compute(rig_, hull, masks.skins, sets);
-      }
-      return 0;
-    });
-  }
+  // The chain's own steps, as a frame takes them. A pool hands its instances
+  // out first in, first out: parallel_frames passes visit each one.
+  for (int i = 0; i < options_.parallel_frames; ++i) (void)visibility(carve(segment(frames)));
 }
 
 MaskFrame CaptureChain::segment(const CameraFrames& in) {
