@@ -1,5 +1,6 @@
 add_library(hullcap_tracking
   tracker.cpp
+  tracker_options.cpp
   one_euro.cpp
   synthetic_body.cpp
 )

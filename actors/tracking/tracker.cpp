@@ -87,6 +87,10 @@ void TrackerOptions::check() const {
           "must be in [0, 0.3) (of L_stat)");
   require(hip_half_width_ratio > 0 && hip_half_width_ratio < 0.3, "hip_half_width_ratio",
           "must be in (0, 0.3) (of L_stat)");
+  require(facing_max_step > 0 && facing_max_step <= 3.1416, "facing_max_step",
+          "must be in (0, pi] rad");
+  require(shoulder_surface_ratio >= 0 && shoulder_surface_ratio < 0.2, "shoulder_surface_ratio",
+          "must be in [0, 0.2) (of L_stat)");
   require(head_axis_max_step > 0 && head_axis_max_step <= 3.1416, "head_axis_max_step",
           "must be in (0, pi] rad");
   require(epsilon_head > 0, "epsilon_head", "must be > 0 m");
@@ -137,6 +141,45 @@ void Tracker::set_body(double stature) {
   body_.thigh = o.thigh_ratio * stature;
   body_.calf = o.calf_ratio * stature;
   body_.reach = o.reach_ratio * stature;
+  body_.shoulder_half_width = o.shoulder_half_width_ratio * stature;
+  if (o.measure_shoulders && !shoulder_widths_.empty()) {
+    // A low quantile: the hull only grows a side (an arm held out, a hand on
+    // the hip), so the narrowest frames are the nearest to the shoulders.
+    tmp_widths_ = shoulder_widths_;
+    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 4);
+    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+    body_.shoulder_half_width =
+        std::clamp(*q - o.shoulder_surface_ratio * stature, 0.04 * stature, 0.2 * stature);
+  }
+}
+
+double Tracker::shoulder_extent() const {
+  // The hull's half width across the torso at the shoulders' height: in a
+  // slab about the shoulder prior's height, the lateral run of occupied
+  // voxels from the torso axis outwards on each side, to the first gap
+  // (an arm held away or a hand beyond it is not the shoulder).
+  const double h = body_.stature;
+  const double drop = options_.shoulder_drop_ratio * h;
+  const double slab = std::max(0.015 * h, grid_.voxel_size().z());
+  const double depth = 0.12 * h;
+  const double bin = grid_.voxel_size().x();
+  constexpr int kBins = 64;
+  std::array<std::array<bool, kBins>, 2> occ{};
+  for (const Point3f& pf : pts_) {
+    const Vec3 q = pf.cast<double>() - cur_.b;
+    if (std::abs(q.dot(cur_.t2d) - drop) > slab || std::abs(q.dot(cur_.b2f)) > depth) continue;
+    const double lat = q.dot(cur_.l2r);
+    const int k = static_cast<int>(std::floor(std::abs(lat) / bin));
+    if (k < kBins) occ[lat > 0 ? 1 : 0][static_cast<std::size_t>(k)] = true;
+  }
+  double sum = 0;
+  for (const auto& side : occ) {
+    int k = 0;
+    while (k < kBins && side[static_cast<std::size_t>(k)]) ++k;
+    if (k == 0 || k == kBins) return -1;  // no torso there, or no end in sight
+    sum += k * bin;
+  }
+  return 0.5 * sum;
 }
 
 // ---------------------------------------------------------------- input ---
@@ -455,6 +498,17 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
       cur_.b2f = n;
     }
   }
+  if (!init) {
+    // A body turns a few degrees per frame: a larger turn is a sign taken
+    // from a reference nearly orthogonal to the fit, or a bad fit.
+    const Vec3 before = orthogonal_unit(prev_.b2f, d, cur_.b2f);
+    const double c = cur_.b2f.dot(before);
+    const double lim = std::cos(options_.facing_max_step);
+    if (c < lim) {
+      out.facing_fix = -c >= lim ? 1 : 2;
+      cur_.b2f = -c >= lim ? Vec3(-cur_.b2f) : before;
+    }
+  }
   cur_.l2r = unit_or(d.cross(cur_.b2f), prev_.l2r);
   deactivate(set_b_);
   return true;
@@ -509,7 +563,7 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       body_.arm + (options_.hand_to_elbow_ratio > 0 ? options_.hand_to_elbow_ratio * body_.stature
                                                     : body_.forearm);
   auto beyond_reach = [&](const Vec3& h, bool right) {
-    const double half = options_.shoulder_half_width_ratio * body_.stature;
+    const double half = body_.shoulder_half_width;
     const Vec3 s = cur_.b + cur_.t2d * options_.shoulder_drop_ratio * body_.stature +
                    cur_.l2r * (right ? half : -half);
     return std::max(0.0, (h - s).norm() - options_.reach_slack * reach - 0.05);
@@ -721,7 +775,7 @@ void Tracker::fit_shoulders() {
   tmp_pts_.clear();
   for (std::uint32_t k : set_a_) tmp_pts_.push_back(pts_[k]);
   const double drop = options_.shoulder_drop_ratio * body_.stature;
-  const double half = options_.shoulder_half_width_ratio * body_.stature;
+  const double half = body_.shoulder_half_width;
   used_.assign(comps_.count(), 0);
   for (int side = 0; side < 2; ++side) {
     const bool right = side == 1;
@@ -933,6 +987,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
       out.reason = "height out of range for the initialisation pose";
       ok = false;
     } else {
+      shoulder_widths_.clear();
       set_body(stature_now_);
       ok = estimate(true, out);
       if (ok) {
@@ -941,6 +996,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
         }
         frames_since_init_ = 0;
         stature_sum_ = 0;
+        shoulder_widths_.clear();
         filter_.reset();
       }
     }
@@ -964,6 +1020,10 @@ PoseResult Tracker::update(const TrackerInput& in) {
         std::abs(stature_now_ - body_.stature) < 0.05 * body_.stature) {
       stature_sum_ += stature_now_;
       ++frames_since_init_;
+      if (options_.measure_shoulders) {
+        const double w = shoulder_extent();
+        if (w > 0) shoulder_widths_.push_back(w);
+      }
       set_body(stature_sum_ / frames_since_init_);
     }
   } else {

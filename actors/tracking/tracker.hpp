@@ -52,6 +52,11 @@ struct TrackerOptions {
   double shoulder_prior_weight = 1;         // 0 = the paper, 1 = the prior's direction only
   double shoulder_drop_ratio = 0.10;        // prior: shoulders this far below B along D_t2d
   double shoulder_half_width_ratio = 0.13;  // prior: and this far to either side along D_l2r
+  // Measure the shoulders' half width on this subject over the first
+  // refine_frames of a track (the hull's extent across the torso at shoulder
+  // height, less the arm's radius) instead of shoulder_half_width_ratio.
+  bool measure_shoulders = true;
+  double shoulder_surface_ratio = 0.03;  // joint centre inside the hull's side, / L_stat
 
   // Elbows: the forearm-axis elbow moved onto the circle that keeps the
   // upper arm (L_arm from the shoulder prior) and the forearm (hand to elbow)
@@ -88,6 +93,10 @@ struct TrackerOptions {
   // (ratio of variances); the face direction gives its sign.
   bool torso_depth_axis = true;
   double torso_anisotropy = 1.2;
+  // rad: D_b2f turning more than this between frames is a wrong sign or a
+  // bad fit (a body turns at most a few degrees per frame): the turned-back
+  // direction is taken if it is within the step, else the previous one.
+  double facing_max_step = 0.7;
   double epsilon_head = 0.001;  // m: head sphere centre step that ends the fit
   // rad: a head axis turning more than this from the previous frame's (from
   // the vertical at initialisation) is noise; the previous one is kept.
@@ -154,6 +163,7 @@ struct Anthropometry {
   double thigh = 0;
   double calf = 0;
   double reach = 0;
+  double shoulder_half_width = 0;  // shoulder joint to the torso axis, along D_l2r
 };
 
 struct PoseResult {
@@ -167,6 +177,7 @@ struct PoseResult {
   int head_iterations = 0;
   int torso_iterations = 0;
   int active_voxels = 0;
+  int facing_fix = 0;  // D_b2f turned too far: 1 = sign turned back, 2 = previous kept
   const char* reason = "";  // why the frame is init / lost (static string)
   Anthropometry body{};
   Eigen::Vector3d back_to_front = Eigen::Vector3d::Zero();  // D_b2f
@@ -219,6 +230,7 @@ class Tracker {
   bool fit_legs(bool init, PoseResult& out);
   bool bones_plausible() const;
   void set_body(double stature);
+  [[nodiscard]] double shoulder_extent() const;
   void finish(PoseResult& out);
 
   // Active-set helpers (positions into pts_).
@@ -238,6 +250,8 @@ class Tracker {
   bool ever_tracked_ = false;
   int frames_since_init_ = 0;
   double stature_sum_ = 0;
+  std::vector<double> shoulder_widths_;  // shoulder_extent() over the refine frames
+  std::vector<double> tmp_widths_;
   Pose prev_{};
   Pose cur_{};
   Joints15 last_good_{};  // joints of the last tracked frame

@@ -27,6 +27,22 @@ void OfflineOptions::check() const {
 
 namespace {
 
+// One line of tracker.jsonl (diagnostics, not a stable format).
+std::string tracker_log_line(int frame, const PoseFrame* p) {
+  if (p == nullptr) return fmt::format(R"({{"frame":{},"failed":true}})", frame);
+  const PoseResult& r = p->pose;
+  const auto v3 = [](const Eigen::Vector3d& v) {
+    return fmt::format("[{:.4f},{:.4f},{:.4f}]", v.x(), v.y(), v.z());
+  };
+  return fmt::format(
+      R"({{"frame":{},"state":"{}","reason":"{}","hands":"{}","b2f":{},"l2r":{},)"
+      R"("facing_fix":{},"head_it":{},"torso_it":{},"active":{},)"
+      R"("stature":{:.4f},"shoulder_half":{:.4f},"arm":{:.4f},"thigh":{:.4f},"calf":{:.4f}}})",
+      frame, to_string(r.state), r.reason, to_string(r.hands), v3(r.back_to_front),
+      v3(r.left_to_right), r.facing_fix, r.head_iterations, r.torso_iterations, r.active_voxels,
+      r.body.stature, r.body.shoulder_half_width, r.body.arm, r.body.thigh, r.body.calf);
+}
+
 std::ofstream open_out(const std::filesystem::path& p) {
   std::ofstream f(p, std::ios::binary);
   if (!f) throw Error(fmt::format("{}: cannot write", p.string()));
@@ -132,6 +148,8 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
   auto poses = chain.wire(frames);
 
   std::ofstream poses_file = open_out(options.out / "poses.jsonl");
+  std::ofstream log_file;
+  if (options.tracker_log) log_file = open_out(options.out / "tracker.jsonl");
   int done = 0;
   poses.sink("write", [&](const flow::FrameStatus& status, const PoseFrame* p) {
     PoseRecord rec;
@@ -160,6 +178,7 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
       spdlog::warn("frame {}: {} failed: {}", status.frame_id, status.failed_stage, status.error);
     }
     poses_file << to_json_line(rec) << '\n';
+    if (options.tracker_log) log_file << tracker_log_line(rec.frame, p) << '\n';
     ++done;
     if (options.progress) options.progress(done, count);
   });

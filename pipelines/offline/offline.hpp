@@ -44,6 +44,9 @@ struct OfflineOptions {
   int first_frame = 0;              // first frame of the take to process
   int frames = -1;                  // frames to process [count]; -1 = to the end
   std::size_t trace_frames = 2000;  // frames kept in trace.json [count]
+  // Also write OUT/tracker.jsonl: per frame the tracker's state, why it is
+  // not tracking, the hands case, D_b2f / D_l2r and the body dimensions.
+  bool tracker_log = false;
   // Called after each frame reaches the sink (from the sink's thread).
   std::function<void(int done, int total)> progress;
   void check() const;

@@ -66,6 +66,12 @@ case "$case_name" in
     expect_error "bad.bvh:[0-9]+" "$hc" studio --out t --motion bad.bvh
     expect_ok studio "$hc" studio --out take --frames 12 --cameras 3 --size 320x240
     expect_ok run "$hc" run --take take --out out --grid 64 --no-progress
+    expect_error "no_such_option" "$hc" run --take take --out out5 --tracker-set no_such_option=1
+    expect_error "pelvis_ratio" "$hc" run --take take --out out5 --tracker-set pelvis_ratio=7
+    expect_ok logged "$hc" run --take take --out out6 --grid 64 --no-progress --tracker-log \
+      --tracker-set elbow_candidates=8
+    [[ $(wc -l <out6/tracker.jsonl) -eq 12 ]] || fail "tracker.jsonl has $(wc -l <out6/tracker.jsonl) lines, expected 12"
+    grep -q '"frame":11,"state":' out6/tracker.jsonl || fail "tracker.jsonl lacks frame 11"
     head -n 5 out/poses.jsonl >short.jsonl
     expect_error "short.jsonl|truth|frames" "$hc" eval --truth take/truth.jsonl --poses short.jsonl
     echo '{"frame": 0, "joints": oops' >broken.jsonl

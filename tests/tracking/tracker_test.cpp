@@ -1,5 +1,6 @@
 #include "actors/tracking/tracker.hpp"
 #include "actors/tracking/synthetic_body.hpp"
+#include "actors/tracking/tracker_options.hpp"
 
 #include "runtime/core/error.hpp"
 
@@ -406,6 +407,81 @@ TEST(Tracker, RejectsABadInputGrid) {
   const Occupancy hull(GridSpec::default_volume(32));
   EXPECT_THROW(tracker.update(TrackerInput{GridSpec::default_volume(64), &hull, {}, {}, 0}),
                ContractError);
+}
+
+TEST(Tracker, MeasuresTheShouldersHalfWidth) {
+  // Over the refine frames the shoulders' half width comes from the hull's
+  // side at shoulder height, not from the fixed ratio.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 35,
+      [](int i) {
+        PuppetParams p;
+        p.arm_abduction = {0.25 + 0.01 * (i % 5), 0.25};
+        return p;
+      },
+      &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  const BodyPose& t = truth.back();
+  const double half = 0.5 * (t.joints[static_cast<std::size_t>(idx(Joint::kShoulderL))] -
+                             t.joints[static_cast<std::size_t>(idx(Joint::kShoulderR))])
+                                .norm();
+  EXPECT_NEAR(rs.back().body.shoulder_half_width, half, 0.025);
+  // The fixed ratio differs from it, so the test tells the two apart.
+  TrackerOptions fixed;
+  fixed.measure_shoulders = false;
+  fixed.shoulder_half_width_ratio = 0.2;
+  Tracker plain(fixed);
+  const auto rp = run(plain, g, 3, [](int) { return PuppetParams{}; });
+  EXPECT_NEAR(rp.back().body.shoulder_half_width, 0.2 * rp.back().body.stature, 1e-9);
+}
+
+TEST(Tracker, FacingTurnsAtMostTheMaximumStepPerFrame) {
+  // With a step limit below the turn rate the facing direction is held (a
+  // larger turn is taken for a bad fit); the default limit follows it.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.yaw = ramp(i, 5, 25, 0.0, kPi / 2);  // 4.5 degrees per frame
+    return p;
+  };
+  TrackerOptions slow;
+  slow.facing_max_step = 0.03;
+  Tracker held(slow);
+  const auto rh = run(held, g, 30, script);
+  Tracker tracker;
+  const auto rd = run(tracker, g, 30, script);
+  ASSERT_EQ(rd.back().state, TrackState::kTracking);
+  EXPECT_GT(rd.back().back_to_front.y(), 0.9);  // facing +y after the quarter turn
+  int fixes = 0;
+  for (const PoseResult& r : rh) fixes += r.facing_fix != 0 ? 1 : 0;
+  EXPECT_GT(fixes, 5);
+  for (const PoseResult& r : rd) EXPECT_EQ(r.facing_fix, 0) << "frame " << r.frame;
+}
+
+TEST(TrackerOptions, SetByName) {
+  TrackerOptions o;
+  set_tracker_option(o, "pelvis_ratio=0.3");
+  EXPECT_DOUBLE_EQ(o.pelvis_ratio, 0.3);
+  set_tracker_option(o, "elbow_candidates=12");
+  EXPECT_EQ(o.elbow_candidates, 12);
+  set_tracker_option(o, "measure_shoulders=0");
+  EXPECT_FALSE(o.measure_shoulders);
+  for (const char* bad : {"pelvis_ratio", "no_such_option=1", "pelvis_ratio=abc",
+                          "pelvis_ratio=0.3x", "elbow_candidates=1.5", "measure_shoulders=2",
+                          "pelvis_ratio=inf", "=1"}) {
+    try {
+      set_tracker_option(o, bad);
+      FAIL() << bad << ": no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("tracker option"), std::string::npos) << e.what();
+    }
+  }
+  const auto names = tracker_option_names();
+  EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
+  EXPECT_NE(std::find(names.begin(), names.end(), "facing_max_step"), names.end());
 }
 
 TEST(TrackerOptions, CheckNamesTheBadField) {

@@ -5,6 +5,7 @@
 //        [--poses FILE] [--set name=value ...]
 #include "actors/carving/carver.hpp"
 #include "actors/tracking/tracker.hpp"
+#include "actors/tracking/tracker_options.hpp"
 #include "actors/visibility/visibility.hpp"
 #include "runtime/core/error.hpp"
 #include "runtime/poses/evaluation.hpp"
@@ -17,9 +18,6 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
-#include <functional>
-#include <initializer_list>
-#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,49 +31,6 @@ double thread_cpu_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// Tracker options settable from the command line, by name.
-std::map<std::string, std::function<void(double)>> option_table(TrackerOptions& o) {
-  std::map<std::string, std::function<void(double)>> t;
-  for (auto [name, field] : std::initializer_list<std::pair<const char*, double*>>{
-           {"head_radius_ratio", &o.head_radius_ratio},
-           {"torso_length_ratio", &o.torso_length_ratio},
-           {"torso_radius_ratio", &o.torso_radius_ratio},
-           {"forearm_ratio", &o.forearm_ratio},
-           {"arm_ratio", &o.arm_ratio},
-           {"thigh_ratio", &o.thigh_ratio},
-           {"calf_ratio", &o.calf_ratio},
-           {"reach_ratio", &o.reach_ratio},
-           {"head_joint_ratio", &o.head_joint_ratio},
-           {"pelvis_ratio", &o.pelvis_ratio},
-           {"hand_to_elbow_ratio", &o.hand_to_elbow_ratio},
-           {"ankle_height_ratio", &o.ankle_height_ratio},
-           {"foot_clear_ratio", &o.foot_clear_ratio},
-           {"shoulder_prior_weight", &o.shoulder_prior_weight},
-           {"shoulder_drop_ratio", &o.shoulder_drop_ratio},
-           {"shoulder_half_width_ratio", &o.shoulder_half_width_ratio},
-           {"min_head_fill", &o.min_head_fill},
-           {"hip_prior_weight", &o.hip_prior_weight},
-           {"hip_drop_ratio", &o.hip_drop_ratio},
-           {"hip_half_width_ratio", &o.hip_half_width_ratio},
-           {"min_skin_area", &o.min_skin_area},
-           {"elbow_outward_weight", &o.elbow_outward_weight},
-           {"reach_slack", &o.reach_slack},
-           {"cross_ratio", &o.cross_ratio},
-           {"torso_anisotropy", &o.torso_anisotropy},
-           {"head_axis_max_step", &o.head_axis_max_step}}) {
-    t[name] = [field](double v) { *field = v; };
-  }
-  for (auto [name, field] : std::initializer_list<std::pair<const char*, int*>>{
-           {"elbow_candidates", &o.elbow_candidates},
-           {"min_skin_component", &o.min_skin_component},
-           {"min_component", &o.min_component},
-           {"max_carry_frames", &o.max_carry_frames},
-           {"refine_frames", &o.refine_frames}}) {
-    t[name] = [field](double v) { *field = static_cast<int>(v); };
-  }
-  return t;
-}
-
 int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
         const std::string& poses_file, const std::vector<std::string>& sets, bool hull,
         bool verbose) {
@@ -85,14 +40,7 @@ int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
   TrackerOptions topt;
   topt.use_hull = hull;
   topt.fps = take.info().fps;
-  auto table = option_table(topt);
-  for (const std::string& s : sets) {
-    const auto eq = s.find('=');
-    if (eq == std::string::npos || table.count(s.substr(0, eq)) == 0) {
-      throw Error("--set " + s + ": expected name=value with a known tracker option");
-    }
-    table[s.substr(0, eq)](std::stod(s.substr(eq + 1)));
-  }
+  for (const std::string& s : sets) set_tracker_option(topt, s);
   Tracker tracker(topt);
   CarveOptions copt;
   copt.grid = GridSpec::default_volume(grid_n);

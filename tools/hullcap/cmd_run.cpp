@@ -1,6 +1,7 @@
 // `hullcap run`: the main job. Replays a take (by default the built-in studio
 // take, rendered on first use) through segmentation, carving, visibility and
 // tracking, and writes poses.jsonl, trace.json and summary.json.
+#include "actors/tracking/tracker_options.hpp"
 #include "pipelines/live/live.hpp"
 #include "pipelines/offline/offline.hpp"
 #include "runtime/core/error.hpp"
@@ -12,6 +13,8 @@
 #include <unistd.h>
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace hullcap::cli {
 namespace {
@@ -30,6 +33,8 @@ struct RunArgs {
   int frames = -1;
   bool progress = true;
   bool filter = false;
+  std::vector<std::string> tracker_sets;
+  bool tracker_log = false;
 };
 
 // Per stage: wall latency percentiles and, when measured, the mean CPU time
@@ -120,6 +125,11 @@ HULLCAP_COMMAND(
       app.add_option("--frames", a->frames, "frames to process (default: all)");
       app.add_flag("--filter", a->filter, "One-Euro smoothing of the output joints");
       app.add_flag("!--no-progress", a->progress, "no progress bar");
+      app.add_option("--tracker-set", a->tracker_sets,
+                     "tracker option name=value (ratios of the standing height; see "
+                     "actors/tracking/README.md), repeatable");
+      app.add_flag("--tracker-log", a->tracker_log,
+                   "also write OUT/tracker.jsonl (per-frame tracker diagnostics)");
       return [a] {
         CaptureOptions capture;
         capture.carving.grid = GridSpec::default_volume(a->grid);
@@ -127,6 +137,8 @@ HULLCAP_COMMAND(
         capture.visibility.backend = parse_visibility_backend(a->visibility);
         capture.parallel_frames = a->parallel;
         capture.tracking.filter = a->filter;
+        for (const std::string& set : a->tracker_sets) set_tracker_option(capture.tracking, set);
+        capture.tracking.check();
         const bool bar = a->progress && isatty(STDERR_FILENO) != 0;
         if (a->live) return run_live_studio(*a, capture, bar);
 
@@ -136,6 +148,7 @@ HULLCAP_COMMAND(
         opt.max_in_flight = a->in_flight;
         opt.threads = a->threads;
         opt.frames = a->frames;
+        opt.tracker_log = a->tracker_log;
         opt.capture = capture;
         if (bar) opt.progress = progress_bar;
         BuiltinStudio studio;

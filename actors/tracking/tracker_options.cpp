@@ -1,0 +1,123 @@
+#include "actors/tracking/tracker_options.hpp"
+
+#include "runtime/core/error.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <variant>
+
+namespace hullcap {
+namespace {
+
+using Field = std::variant<double TrackerOptions::*, int TrackerOptions::*, bool TrackerOptions::*>;
+
+struct Named {
+  const char* name;
+  Field field;
+};
+
+// Every numeric or boolean field of TrackerOptions except the filter's.
+constexpr Named kFields[] = {
+    {"use_hull", &TrackerOptions::use_hull},
+    {"head_radius_ratio", &TrackerOptions::head_radius_ratio},
+    {"torso_length_ratio", &TrackerOptions::torso_length_ratio},
+    {"torso_radius_ratio", &TrackerOptions::torso_radius_ratio},
+    {"forearm_ratio", &TrackerOptions::forearm_ratio},
+    {"arm_ratio", &TrackerOptions::arm_ratio},
+    {"thigh_ratio", &TrackerOptions::thigh_ratio},
+    {"calf_ratio", &TrackerOptions::calf_ratio},
+    {"reach_ratio", &TrackerOptions::reach_ratio},
+    {"feet_height_ratio", &TrackerOptions::feet_height_ratio},
+    {"head_joint_ratio", &TrackerOptions::head_joint_ratio},
+    {"pelvis_ratio", &TrackerOptions::pelvis_ratio},
+    {"hand_to_elbow_ratio", &TrackerOptions::hand_to_elbow_ratio},
+    {"ankle_height_ratio", &TrackerOptions::ankle_height_ratio},
+    {"foot_clear_ratio", &TrackerOptions::foot_clear_ratio},
+    {"shoulder_prior_weight", &TrackerOptions::shoulder_prior_weight},
+    {"shoulder_drop_ratio", &TrackerOptions::shoulder_drop_ratio},
+    {"shoulder_half_width_ratio", &TrackerOptions::shoulder_half_width_ratio},
+    {"measure_shoulders", &TrackerOptions::measure_shoulders},
+    {"shoulder_surface_ratio", &TrackerOptions::shoulder_surface_ratio},
+    {"elbow_ik", &TrackerOptions::elbow_ik},
+    {"elbow_candidates", &TrackerOptions::elbow_candidates},
+    {"elbow_outward_weight", &TrackerOptions::elbow_outward_weight},
+    {"hip_prior_weight", &TrackerOptions::hip_prior_weight},
+    {"hip_drop_ratio", &TrackerOptions::hip_drop_ratio},
+    {"hip_half_width_ratio", &TrackerOptions::hip_half_width_ratio},
+    {"min_head_fill", &TrackerOptions::min_head_fill},
+    {"face_normal", &TrackerOptions::face_normal},
+    {"torso_depth_axis", &TrackerOptions::torso_depth_axis},
+    {"torso_anisotropy", &TrackerOptions::torso_anisotropy},
+    {"facing_max_step", &TrackerOptions::facing_max_step},
+    {"epsilon_head", &TrackerOptions::epsilon_head},
+    {"head_axis_max_step", &TrackerOptions::head_axis_max_step},
+    {"head_max_iterations", &TrackerOptions::head_max_iterations},
+    {"epsilon_torso", &TrackerOptions::epsilon_torso},
+    {"torso_max_iterations", &TrackerOptions::torso_max_iterations},
+    {"min_skin_component", &TrackerOptions::min_skin_component},
+    {"min_skin_area", &TrackerOptions::min_skin_area},
+    {"min_component", &TrackerOptions::min_component},
+    {"reach_slack", &TrackerOptions::reach_slack},
+    {"cross_ratio", &TrackerOptions::cross_ratio},
+    {"join_distance", &TrackerOptions::join_distance},
+    {"leg_max_distance", &TrackerOptions::leg_max_distance},
+    {"min_voxels", &TrackerOptions::min_voxels},
+    {"max_edge_voxels", &TrackerOptions::max_edge_voxels},
+    {"max_face_jump", &TrackerOptions::max_face_jump},
+    {"bone_tolerance", &TrackerOptions::bone_tolerance},
+    {"min_stature", &TrackerOptions::min_stature},
+    {"max_stature", &TrackerOptions::max_stature},
+    {"max_carry_frames", &TrackerOptions::max_carry_frames},
+    {"refine_frames", &TrackerOptions::refine_frames},
+};
+
+}  // namespace
+
+void set_tracker_option(TrackerOptions& options, std::string_view assignment) {
+  const auto eq = assignment.find('=');
+  const std::string_view name = assignment.substr(0, eq);
+  const Named* f = nullptr;
+  for (const Named& n : kFields) {
+    if (name == n.name) f = &n;
+  }
+  if (eq == std::string_view::npos || f == nullptr) {
+    throw Error(fmt::format("tracker option '{}': expected name=value with a known name ({})",
+                            assignment, fmt::join(tracker_option_names(), ", ")));
+  }
+  const std::string_view text = assignment.substr(eq + 1);
+  double v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc{} || end != text.data() + text.size() || !std::isfinite(v)) {
+    throw Error(fmt::format("tracker option '{}': value '{}' is not a number", name, text));
+  }
+  std::visit(
+      [&](auto member) {
+        using T = std::remove_reference_t<decltype(options.*member)>;
+        if constexpr (std::is_same_v<T, double>) {
+          options.*member = v;
+        } else if constexpr (std::is_same_v<T, bool>) {
+          if (v != 0 && v != 1) {
+            throw Error(fmt::format("tracker option '{}': expected 0 or 1, got {}", name, text));
+          }
+          options.*member = v != 0;
+        } else {
+          if (v != std::floor(v) || std::abs(v) > 1e9) {
+            throw Error(fmt::format("tracker option '{}': expected an integer, got {}", name, text));
+          }
+          options.*member = static_cast<int>(v);
+        }
+      },
+      f->field);
+}
+
+std::vector<std::string> tracker_option_names() {
+  std::vector<std::string> names;
+  for (const Named& n : kFields) names.emplace_back(n.name);
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+}  // namespace hullcap
