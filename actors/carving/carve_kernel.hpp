@@ -20,6 +20,13 @@ struct CamParams {
   // Camera coordinates of voxel centres as an affine map of voxel indices:
   // centre(x, y, z) in camera space = origin + x * step_x + y * step_y + z * step_z.
   std::array<double, 3> origin, step_x, step_y, step_z;  // metres
+  // The same map in homogeneous pixel coordinates (U, V, W) = K' * centre,
+  // K' = [fx skew cx+0.5; 0 fy cy+0.5; 0 0 1]: without distortion
+  // u + 0.5 = U / W and v + 0.5 = V / W (W = depth).
+  std::array<double, 3> hom_origin, hom_x, hom_y, hom_z;
+  // float32 of lane * hom_x + row * hom_y (index 3 = U, V, W; lane = i + 4 * row,
+  // i < 4, row < 2): the float leaf path's lane offsets.
+  std::array<std::array<float, 8>, 3> hom_lanes;
 };
 
 struct Counters {

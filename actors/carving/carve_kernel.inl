@@ -42,12 +42,15 @@ constexpr double kRoundingEps = 1e-7;
 // Beyond this squared normalised radius the distortion polynomial can amplify
 // rounding, so leaves use gold's arithmetic there.
 constexpr double kMaxFastR2 = 4.0;
+// The float32 leaf path runs where its error bound (pixels) is below this.
+constexpr double kMaxFloatBound = 1e-2;
 
 // std::min / std::max are templates: instantiated here they could be merged
 // with the other build's copy at link time. These have internal linkage.
 inline double dmin(double a, double b) { return b < a ? b : a; }
 inline double dmax(double a, double b) { return a < b ? b : a; }
 inline int imin(int a, int b) { return b < a ? b : a; }
+inline double dabs(double a) { return a < 0 ? -a : a; }
 
 struct Interval {
   double lo;
@@ -540,14 +543,132 @@ class Traversal {
     for (std::uint32_t a = active; a != 0; a &= a - 1) {
       const int c = std::countr_zero(a);
       const CamParams& p = f_.params[static_cast<std::size_t>(c)];
-      const bool any = p.distorted ? camera_rows<true>(c, x0, y0, z0, rows_y, rows, alive)
-                                   : camera_rows<false>(c, x0, y0, z0, rows_y, rows, alive);
+      int fast = -1;  // the float path's answer (any left), -1 where it does not apply
+#if HULLCAP_CARVE_AVX2
+      if (!p.distorted) fast = camera_rows_f32(c, x0, y0, z0, rows_y, z1 - z0, alive);
+#endif
+      const bool any = fast >= 0     ? fast != 0
+                       : p.distorted ? camera_rows<true>(c, x0, y0, z0, rows_y, rows, alive)
+                                     : camera_rows<false>(c, x0, y0, z0, rows_y, rows, alive);
       if (!any) return;
     }
     for (int r = 0; r < rows; ++r) {
       or_bits(index(x0, y0 + r % rows_y, z0 + r / rows_y), alive[r], n);
     }
   }
+
+#if HULLCAP_CARVE_AVX2
+  // The float32 leaf path of an undistorted camera: two rows of the leaf
+  // (8 centres) per AVX2 register of floats, in homogeneous pixel
+  // coordinates, u + 0.5 = U / W. A rigorous bound E on the float error of
+  // u + 0.5 and v + 0.5 (below) holds for every centre of the leaf that
+  // projects within [-Q, Q] (Q = image side + 2); a centre whose float
+  // projection lies within E of an integer (a rounding boundary) is decided
+  // by gold's arithmetic, so the result is still bit-identical to gold.
+  // Returns 1 if a voxel is left, 0 if none, -1 where the bound is too loose
+  // for the float path (then the double path runs).
+  //
+  // The bound, with e = 2^-24 (float's unit roundoff): the centres of the
+  // leaf are (U0, V0, W0) + i hx + j hy + k hz, 0 <= i, j, k <= 3 (double,
+  // ~1e-16 relative). Per row pair the float value is fl(fl(row) + fl(lane)),
+  // three roundings of numbers of magnitude at most M = |U0| + 3 (|hx| + |hy|
+  // + |hz|), so |Uf - U| <= eU = 4 e M_U, |Wf - W| <= eW = 4 e M_W, and W >=
+  // Wmin = W0 - 3 (|hx| + |hy| + |hz|) (W's components), Wf >= Wmin - eW > 0.
+  // q = fl(Uf * fl(1 / Wf)) (two roundings) then satisfies, for |q| <= Q,
+  //   |q - U / W| <= (eU + (Q + 1) eW) / (Wmin - eW) + 3 e (Q + 1) =: E',
+  // and E = 1.01 E' + 1e-6 px also covers the fraction q - floor(q) in float
+  // (exact for |q| >= 1, one rounding on (-1, 0)) and gold's own arithmetic
+  // (~1e-12 px). A centre with |q| > Q projects outside the image by more
+  // than Q - E (the error grows at most linearly in |q|, with slope < E), so
+  // carving it is right as long as E < 1; the path requires E < 1e-2.
+  int camera_rows_f32(int c, int x0, int y0, int z0, int rows_y, int rows_z, std::uint32_t* alive) {
+    const CamParams& p = f_.params[static_cast<std::size_t>(c)];
+    const MaskTileView& t = f_.tiles[static_cast<std::size_t>(c)];
+    constexpr double kUnit = 1.0 / 16777216.0;  // 2^-24
+    double o[3], mag[3], span[3];
+    for (std::size_t a = 0; a < 3; ++a) {
+      o[a] = p.hom_origin[a] + x0 * p.hom_x[a] + y0 * p.hom_y[a] + z0 * p.hom_z[a];
+      span[a] = 3.0 * (dabs(p.hom_x[a]) + dabs(p.hom_y[a]) + dabs(p.hom_z[a]));
+      mag[a] = dabs(o[a]) + span[a];
+    }
+    const double ew = 4.0 * kUnit * mag[2];
+    const double den = o[2] - span[2] - ew;
+    if (!(den > kMinDepth)) return -1;
+    const auto bound = [&](double m, int side) {
+      const double q1 = side + 3.0;  // Q + 1
+      return 1.01 * ((4.0 * kUnit * m + q1 * ew) / den + 3.0 * kUnit * q1) + 1e-6;
+    };
+    const double bu = bound(mag[0], p.width), bv = bound(mag[1], p.height);
+    if (!(bu < kMaxFloatBound && bv < kMaxFloatBound)) return -1;
+    const __m256 lu = _mm256_loadu_ps(p.hom_lanes[0].data());
+    const __m256 lv = _mm256_loadu_ps(p.hom_lanes[1].data());
+    const __m256 lw = _mm256_loadu_ps(p.hom_lanes[2].data());
+    const __m256 eu = _mm256_set1_ps(static_cast<float>(bu));
+    const __m256 eu1 = _mm256_set1_ps(static_cast<float>(1.0 - bu));
+    const __m256 ev = _mm256_set1_ps(static_cast<float>(bv));
+    const __m256 ev1 = _mm256_set1_ps(static_cast<float>(1.0 - bv));
+    const __m256 w = _mm256_set1_ps(static_cast<float>(p.width));
+    const __m256 h = _mm256_set1_ps(static_cast<float>(p.height));
+    const __m256 one = _mm256_set1_ps(1.0F), zero = _mm256_setzero_ps();
+    const __m256i pixel_words = _mm256_set1_epi32(t.pixel_words);
+    const __m256i low5 = _mm256_set1_epi32(31);
+    std::uint32_t left = 0;
+    for (int k = 0; k < rows_z; ++k) {
+      for (int j = 0; j < rows_y; j += 2) {
+        const int r0 = j + rows_y * k;
+        const bool two = j + 1 < rows_y;
+        const std::uint32_t live = alive[r0] | (two ? alive[r0 + 1] << 4 : 0U);
+        if (live == 0) continue;
+        const auto row = [&](std::size_t a) {
+          return static_cast<float>(o[a] + j * p.hom_y[a] + k * p.hom_z[a]);
+        };
+        const __m256 U = _mm256_add_ps(_mm256_set1_ps(row(0)), lu);
+        const __m256 V = _mm256_add_ps(_mm256_set1_ps(row(1)), lv);
+        const __m256 W = _mm256_add_ps(_mm256_set1_ps(row(2)), lw);
+        const __m256 inv = _mm256_div_ps(one, W);
+        const __m256 fu = _mm256_mul_ps(U, inv), fv = _mm256_mul_ps(V, inv);
+        const __m256 pu = _mm256_floor_ps(fu), pv = _mm256_floor_ps(fv);
+        const __m256 ru = _mm256_sub_ps(fu, pu), rv = _mm256_sub_ps(fv, pv);
+        const __m256 near = _mm256_or_ps(
+            _mm256_or_ps(_mm256_cmp_ps(ru, eu, _CMP_LT_OQ), _mm256_cmp_ps(ru, eu1, _CMP_GT_OQ)),
+            _mm256_or_ps(_mm256_cmp_ps(rv, ev, _CMP_LT_OQ), _mm256_cmp_ps(rv, ev1, _CMP_GT_OQ)));
+        const std::uint32_t doubt = static_cast<std::uint32_t>(_mm256_movemask_ps(near)) & live;
+        const __m256 inside = _mm256_and_ps(
+            _mm256_and_ps(_mm256_cmp_ps(pu, zero, _CMP_GE_OQ), _mm256_cmp_ps(pu, w, _CMP_LT_OQ)),
+            _mm256_and_ps(_mm256_cmp_ps(pv, zero, _CMP_GE_OQ), _mm256_cmp_ps(pv, h, _CMP_LT_OQ)));
+        const std::uint32_t in_bits =
+            static_cast<std::uint32_t>(_mm256_movemask_ps(inside)) & live & ~doubt;
+        std::uint32_t keep = 0;
+        if (in_bits != 0) {
+          // Pixels outside the image read word 0 (ignored).
+          const __m256i iu = _mm256_cvttps_epi32(_mm256_and_ps(inside, pu));
+          const __m256i iv = _mm256_cvttps_epi32(_mm256_and_ps(inside, pv));
+          const __m256i word_index =
+              _mm256_add_epi32(_mm256_mullo_epi32(iv, pixel_words), _mm256_srli_epi32(iu, 5));
+          const __m256i words =
+              _mm256_i32gather_epi32(reinterpret_cast<const int*>(t.pixels), word_index, 4);
+          const __m256i bits = _mm256_srlv_epi32(words, _mm256_and_si256(iu, low5));
+          keep = static_cast<std::uint32_t>(
+                     _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32(bits, 31)))) &
+                 in_bits;
+        }
+        counters_.leaf_tests += two ? 2 * kLeaf : kLeaf;
+        // Gold's arithmetic for the doubtful ones: bit-identity rests on this.
+        for (std::uint32_t d = doubt; d != 0; d &= d - 1) {
+          const int l = std::countr_zero(d);
+          ++counters_.exact_tests;
+          if (f_.exact(f_.exact_context, c, x0 + (l & 3), y0 + j + (l >> 2), z0 + k)) {
+            keep |= 1U << l;
+          }
+        }
+        alive[r0] = keep & 0xFU;
+        if (two) alive[r0 + 1] = keep >> 4;
+        left |= keep;
+      }
+    }
+    return left != 0 ? 1 : 0;
+  }
+#endif
 
   // Tests the alive voxels of a leaf's rows against camera c; returns false
   // when none is left.

@@ -45,6 +45,20 @@ CamParams make_params(const Camera& cam, const GridSpec& grid) {
   p.distorted = cam.has_distortion();
   p.width = cam.width;
   p.height = cam.height;
+  const auto hom = [&](const std::array<double, 3>& c) {
+    return std::array<double, 3>{p.fx * c[0] + p.skew * c[1] + (p.cx + 0.5) * c[2],
+                                 p.fy * c[1] + (p.cy + 0.5) * c[2], c[2]};
+  };
+  p.hom_origin = hom(p.origin);
+  p.hom_x = hom(p.step_x);
+  p.hom_y = hom(p.step_y);
+  p.hom_z = hom(p.step_z);
+  for (std::size_t a = 0; a < 3; ++a) {
+    for (std::size_t l = 0; l < 8; ++l) {
+      p.hom_lanes[a][l] = static_cast<float>(static_cast<double>(l & 3U) * p.hom_x[a] +
+                                             static_cast<double>(l >> 2U) * p.hom_y[a]);
+    }
+  }
   return p;
 }
 

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 namespace hullcap {
@@ -266,6 +267,84 @@ TEST(CpuCarver, CentresOnRoundingBoundariesFallBackToGoldArithmetic) {
     EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k);
     EXPECT_GT(carver.last_stats().exact_tests, 0) << "kernel " << static_cast<int>(k);
   }
+}
+
+// The AVX2 kernel's float32 leaf path runs for undistorted cameras: random
+// rigs without distortion (cameras far off, and close enough to the box that
+// the float bound is too loose and the double path takes over), every
+// kernel and threading, against gold.
+TEST(CpuCarver, UndistortedRigsMatchGold) {
+  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
+  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
+  std::mt19937 rng(123);
+  std::uniform_int_distribution<int> dim(5, 70);
+  std::uniform_int_distribution<int> cams(1, 5);
+  for (int trial = 0; trial < 10; ++trial) {
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    const int nx = trial % 3 == 0 ? 64 : dim(rng);
+    const GridSpec grid = GridSpec::box({-0.3, -0.5, 0.1}, {0.4, 0.2, 0.9}, nx, dim(rng), dim(rng));
+    Rig rig = testing::random_rig(grid, rng, cams(rng));
+    for (Camera& cam : rig.cameras) cam.dist = {0, 0, 0, 0, 0};
+    const auto masks = testing::random_masks(rig, rng);
+    CarveOptions o;
+    o.grid = grid;
+    Occupancy want;
+    GoldCarver(o).carve(rig, masks, want);
+    for (const CpuKernel k : kernels) {
+      for (const int threads : {0, 1, 2}) {
+        o.threads = threads;
+        CpuCarver carver(o, k);
+        Occupancy got;
+        carver.carve(rig, masks, got);
+        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
+      }
+    }
+  }
+}
+
+// Centres projecting a small distance d from a rounding boundary (the
+// camera of the test above with the principal point moved by d, and scaled
+// so that its arithmetic is not exact in binary: f = 67.2 px at 2.1 m is
+// still 1 px per voxel): beyond the double path's 1e-7 px, but within the
+// float32 path's error bound for the smaller d, so the AVX2 kernel must send
+// them to gold's arithmetic, and the result is gold's for every d on both
+// kernels.
+TEST(CpuCarver, CentresNearRoundingBoundariesMatchGoldOnTheFloatPath) {
+  const GridSpec grid = GridSpec::box({-0.5, -0.5, -1.0 / 64}, {0.5, 0.5, 1.0 / 64}, 32, 32, 1);
+  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
+  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
+  for (const double scale : {1.0, 1.05})
+    for (const double d : {0.0, 1e-6, -1e-6, 1e-5, -1e-5, 1e-4, -1e-4, 4e-4, -4e-4, 3e-3, -3e-3}) {
+      SCOPED_TRACE("scale " + std::to_string(scale) + " d " + std::to_string(d));
+      Camera cam;
+      cam.name = "axis";
+      cam.width = 96;
+      cam.height = 80;
+      cam.K << 64.0 * scale, 0.0, 47.0 + d, 0.0, 64.0 * scale, 39.0 - d, 0.0, 0.0, 1.0;
+      cam.t = Eigen::Vector3d(0, 0, 2.0 * scale);
+      Rig rig;
+      rig.cameras.push_back(cam);
+      // A checkerboard: a centre rounded to the wrong pixel flips its voxel.
+      cv::Mat board(cam.height, cam.width, CV_8UC1);
+      for (int v = 0; v < board.rows; ++v) {
+        for (int u = 0; u < board.cols; ++u)
+          board.at<std::uint8_t>(v, u) = (u + v) % 2 == 0 ? 255 : 0;
+      }
+      const std::vector<cv::Mat> masks = {board};
+      CarveOptions o;
+      o.grid = grid;
+      Occupancy want;
+      GoldCarver(o).carve(rig, masks, want);
+      for (const CpuKernel k : kernels) {
+        CpuCarver carver(o, k);
+        Occupancy got;
+        carver.carve(rig, masks, got);
+        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k);
+        if (k == CpuKernel::kAvx2 && std::abs(d) <= 1e-5) {
+          EXPECT_GT(carver.last_stats().exact_tests, 0) << "the float path must doubt these";
+        }
+      }
+    }
 }
 
 TEST(CpuCarver, Avx2RequestedWithoutAvx2IsAnError) {
