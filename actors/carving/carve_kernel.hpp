@@ -61,12 +61,16 @@ namespace portable {
 void carve_items(const Frame& frame, int first, int last, Counters& counters);
 bool tiles_none(const MaskTileView& t, int x0, int y0, int x1, int y1);
 bool tiles_all(const MaskTileView& t, int x0, int y0, int x1, int y1);
+// The kernels' pixel-exact test of a rectangle at most 32 pixels wide and
+// MaskTiles::kExactHeight tall, inside the image (tests).
+void pixels_exact(const MaskTileView& t, int x0, int y0, int x1, int y1, bool& none, bool& all);
 }  // namespace portable
 
 // Built (x86-64 only, HULLCAP_CARVE_HAVE_AVX2) with -mavx2 -mfma: call only
 // where the CPU has both (cpu_carver.cpp checks).
 namespace avx2 {
 void carve_items(const Frame& frame, int first, int last, Counters& counters);
+void pixels_exact(const MaskTileView& t, int x0, int y0, int x1, int y1, bool& none, bool& all);
 }  // namespace avx2
 
 }  // namespace hullcap::carve_kernel

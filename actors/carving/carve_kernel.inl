@@ -117,38 +117,73 @@ inline bool all_in(const MaskTileView& t, int x0, int y0, int x1, int y1) {
   return true;
 }
 
-// Pixel-exact tests of a rectangle at most 32 pixels wide: per row, its
-// bits out of two consecutive pixel words (the pixel rows are padded by one
-// word, so the second read never leaves the buffer).
-inline std::uint64_t pixel_row_bits(const MaskTileView& t, int x0, int y, int n) {
-  const std::uint32_t* p = t.pixels +
-                           static_cast<std::size_t>(y) * static_cast<std::size_t>(t.pixel_words) +
-                           static_cast<std::size_t>(x0 >> 5);
-  const std::uint64_t w = std::uint64_t{p[0]} | (std::uint64_t{p[1]} << 32);
-  return (w >> (x0 & 31)) & ((std::uint64_t{1} << n) - 1);
-}
-
-inline bool pixels_none(const MaskTileView& t, int x0, int y0, int x1, int y1) {
-  const int n = x1 - x0 + 1;
-  for (int y = y0; y <= y1; ++y) {
-    if (pixel_row_bits(t, x0, y, n) != 0) return false;
+// Pixel-exact test of a rectangle at most 32 pixels wide: per row, its bits
+// out of two neighbouring pixel columns (one spare column after the last,
+// and rows padded, so the reads never leave the buffer). Columns are stored
+// row after row, so the AVX2 build takes 8 rows per instruction. Sets none
+// (every pixel zero) and all (every pixel non-zero).
+#if HULLCAP_CARVE_AVX2
+inline void pixel_rect(const MaskTileView& t, int x0, int y0, int x1, int y1, bool& none,
+                       bool& all) {
+  const int n = x1 - x0 + 1, rows = y1 - y0 + 1;
+  const std::uint32_t* a =
+      t.pixels + static_cast<std::size_t>(x0 >> 5) * static_cast<std::size_t>(t.pixel_stride);
+  const std::uint32_t* b = a + t.pixel_stride;
+  const __m128i right = _mm_cvtsi32_si128(x0 & 31), left = _mm_cvtsi32_si128(32 - (x0 & 31));
+  const __m256i want =
+      _mm256_set1_epi32(static_cast<int>(n == 32 ? ~0U : (std::uint32_t{1} << n) - 1));
+  const auto bits = [&](int y) {
+    const __m256i wa = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + y));
+    const __m256i wb = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(b + y));
+    // A shift by 32 (x0 on a column boundary) gives 0.
+    return _mm256_and_si256(
+        _mm256_or_si256(_mm256_srl_epi32(wa, right), _mm256_sll_epi32(wb, left)), want);
+  };
+  __m256i any = _mm256_setzero_si256(), miss = _mm256_setzero_si256();
+  if (rows >= 8) {
+    // Whole groups of 8 rows; the last group overlaps the one before (OR and
+    // AND do not mind a row seen twice).
+    for (int y = y0;; y += 8) {
+      const int yy = y + 8 > y1 + 1 ? y1 - 7 : y;
+      const __m256i v = bits(yy);
+      any = _mm256_or_si256(any, v);
+      miss = _mm256_or_si256(miss, _mm256_xor_si256(v, want));
+      if (yy + 8 > y1) break;
+    }
+  } else {
+    const __m256i lane = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+    const __m256i used = _mm256_cmpgt_epi32(_mm256_set1_epi32(rows), lane);
+    const __m256i v = _mm256_and_si256(bits(y0), used);
+    any = v;
+    miss = _mm256_and_si256(_mm256_xor_si256(v, want), used);
   }
-  return true;
+  none = _mm256_testz_si256(any, any) != 0;
+  all = _mm256_testz_si256(miss, miss) != 0;
 }
-
-inline bool pixels_all(const MaskTileView& t, int x0, int y0, int x1, int y1) {
+#else
+inline void pixel_rect(const MaskTileView& t, int x0, int y0, int x1, int y1, bool& none,
+                       bool& all) {
   const int n = x1 - x0 + 1;
   const std::uint64_t want = (std::uint64_t{1} << n) - 1;
+  const std::uint32_t* a =
+      t.pixels + static_cast<std::size_t>(x0 >> 5) * static_cast<std::size_t>(t.pixel_stride);
+  const std::uint32_t* b = a + t.pixel_stride;
+  std::uint64_t any = 0, miss = 0;
   for (int y = y0; y <= y1; ++y) {
-    if (pixel_row_bits(t, x0, y, n) != want) return false;
+    const std::uint64_t w = std::uint64_t{a[y]} | (std::uint64_t{b[y]} << 32);
+    const std::uint64_t v = (w >> (x0 & 31)) & want;
+    any |= v;
+    miss |= v ^ want;
   }
-  return true;
+  none = any == 0;
+  all = miss == 0;
 }
+#endif
 
 // Rectangles this small (pixels) are tested pixel by pixel, larger ones
 // tile by tile.
-constexpr int kPixelExactWidth = 32;
-constexpr int kPixelExactHeight = 40;
+constexpr int kPixelExactWidth = MaskTiles::kExactWidth;
+constexpr int kPixelExactHeight = MaskTiles::kExactHeight;
 
 enum class Verdict { kOutside, kInside, kMixed };
 
@@ -263,8 +298,10 @@ Verdict classify(const CamParams& p, const MaskTileView& tiles, int vx0, int vy0
   const int y1 = v.hi >= p.height ? p.height - 1 : static_cast<int>(v.hi);
   // Pixels outside the image carve, so only the part inside has to be empty.
   if (x1 - x0 < kPixelExactWidth && y1 - y0 < kPixelExactHeight) {
-    if (pixels_none(tiles, x0, y0, x1, y1)) return Verdict::kOutside;
-    if (in_image && pixels_all(tiles, x0, y0, x1, y1)) return Verdict::kInside;
+    bool none = false, all = false;
+    pixel_rect(tiles, x0, y0, x1, y1, none, all);
+    if (none) return Verdict::kOutside;
+    if (in_image && all) return Verdict::kInside;
     return Verdict::kMixed;
   }
   if (none_in(tiles, x0, y0, x1, y1)) return Verdict::kOutside;
@@ -288,7 +325,7 @@ struct RowConsts {
   __m256d fx, skew, cxh, fy, cyh;
   __m256d k1, k2, k3, p1, p2, p1x2, p2x2;
   __m256d w, h, wp1, hp1;
-  __m128i pixel_words;
+  __m128i pixel_stride;
   const std::uint32_t* pixels;
 };
 
@@ -314,7 +351,7 @@ RowConsts row_consts(const CamParams& p, const MaskTileView& t) {
   k.h = _mm256_set1_pd(p.height);
   k.wp1 = _mm256_set1_pd(p.width + 1.0);
   k.hp1 = _mm256_set1_pd(p.height + 1.0);
-  k.pixel_words = _mm_set1_epi32(t.pixel_words);
+  k.pixel_stride = _mm_set1_epi32(t.pixel_stride);
   k.pixels = t.pixels;
   return k;
 }
@@ -384,7 +421,7 @@ inline RowVerdict row_test(const RowConsts& k, double bx, double by, double bz) 
   const __m128i iu = _mm256_cvttpd_epi32(_mm256_and_pd(inside, pu));
   const __m128i iv = _mm256_cvttpd_epi32(_mm256_and_pd(inside, pv));
   const __m128i word_index =
-      _mm_add_epi32(_mm_mullo_epi32(iv, k.pixel_words), _mm_srli_epi32(iu, 5));
+      _mm_add_epi32(_mm_mullo_epi32(_mm_srli_epi32(iu, 5), k.pixel_stride), iv);
   const __m128i words = _mm_i32gather_epi32(reinterpret_cast<const int*>(k.pixels), word_index, 4);
   const __m128i bits = _mm_srlv_epi32(words, _mm_and_si128(iu, _mm_set1_epi32(31)));
   const auto on =
@@ -442,8 +479,8 @@ inline RowVerdict row_test(const RowConsts& k, double bx, double by, double bz) 
     const int iu = iu1 - 1, iv = iv1 - 1;
     if (iu < 0 || iv < 0 || iu >= p.width || iv >= p.height) continue;
     const std::uint32_t word =
-        t.pixels[static_cast<std::size_t>(iv) * static_cast<std::size_t>(t.pixel_words) +
-                 static_cast<std::size_t>(iu >> 5)];
+        t.pixels[static_cast<std::size_t>(iu >> 5) * static_cast<std::size_t>(t.pixel_stride) +
+                 static_cast<std::size_t>(iv)];
     keep |= ((word >> (iu & 31)) & 1U) << i;
   }
   return {keep, doubt};
@@ -610,7 +647,7 @@ class Traversal {
     const __m256 w = _mm256_set1_ps(static_cast<float>(p.width));
     const __m256 h = _mm256_set1_ps(static_cast<float>(p.height));
     const __m256 one = _mm256_set1_ps(1.0F), zero = _mm256_setzero_ps();
-    const __m256i pixel_words = _mm256_set1_epi32(t.pixel_words);
+    const __m256i pixel_stride = _mm256_set1_epi32(t.pixel_stride);
     const __m256i low5 = _mm256_set1_epi32(31);
     std::uint32_t left = 0;
     for (int k = 0; k < rows_z; ++k) {
@@ -644,7 +681,7 @@ class Traversal {
           const __m256i iu = _mm256_cvttps_epi32(_mm256_and_ps(inside, pu));
           const __m256i iv = _mm256_cvttps_epi32(_mm256_and_ps(inside, pv));
           const __m256i word_index =
-              _mm256_add_epi32(_mm256_mullo_epi32(iv, pixel_words), _mm256_srli_epi32(iu, 5));
+              _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(iu, 5), pixel_stride), iv);
           const __m256i words =
               _mm256_i32gather_epi32(reinterpret_cast<const int*>(t.pixels), word_index, 4);
           const __m256i bits = _mm256_srlv_epi32(words, _mm256_and_si256(iu, low5));
@@ -706,6 +743,10 @@ class Traversal {
 };
 
 }  // namespace
+
+void pixels_exact(const MaskTileView& t, int x0, int y0, int x1, int y1, bool& none, bool& all) {
+  pixel_rect(t, x0, y0, x1, y1, none, all);
+}
 
 #if !HULLCAP_CARVE_AVX2
 bool tiles_none(const MaskTileView& t, int x0, int y0, int x1, int y1) {

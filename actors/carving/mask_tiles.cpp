@@ -55,18 +55,18 @@ template <typename WordFn, typename GatherFn>
   // Pixels past the right edge count as non-zero for "full": rectangle tests
   // never reach them.
   const std::uint32_t beyond = tail == 0 ? 0U : ~((std::uint32_t{1} << tail) - 1);
-  const auto pw = static_cast<std::size_t>(v.pixel_words);
+  const auto ps = static_cast<std::size_t>(v.pixel_stride);
   const auto tw = static_cast<std::size_t>(v.tile_words);
   const int tiles_y = (h + kTile - 1) / kTile;
   for (int ty = 0; ty < tiles_y; ++ty) {
     // Rows past the bottom repeat the last row: the same word ORed or ANDed
     // twice changes nothing (and is stored to the same place).
     const std::uint8_t* in[kTile];
-    std::uint32_t* out[kTile];
+    std::size_t out[kTile];  // row offsets into each pixel column
     for (int r = 0; r < kTile; ++r) {
       const int y = std::min(h - 1, ty * kTile + r);
       in[r] = mask.ptr<std::uint8_t>(y);
-      out[r] = pixels + static_cast<std::size_t>(y) * pw;
+      out[r] = static_cast<std::size_t>(y);
     }
     std::uint64_t* a_row = any + static_cast<std::size_t>(ty) * tw;
     std::uint64_t* f_row = full + static_cast<std::size_t>(ty) * tw;
@@ -76,7 +76,7 @@ template <typename WordFn, typename GatherFn>
       std::uint32_t p[kTile];
       for (int r = 0; r < kTile; ++r) {
         p[r] = c < whole ? word(in[r] + 32 * c) : pixel_bits_portable(in[r] + 32 * c, tail);
-        out[r][c] = p[r];
+        pixels[static_cast<std::size_t>(c) * ps + out[r]] = p[r];
       }
       const std::uint32_t a = p[0] | p[1] | p[2] | p[3];
       const std::uint32_t f = (p[0] & p[1] & p[2] & p[3]) | (c < whole ? 0U : beyond);
@@ -124,13 +124,17 @@ void MaskTiles::build(const cv::Mat& mask, bool portable) {
   const int tiles_y = (v.height + kTile - 1) / kTile;
   v.tile_words = (tiles_x + 63) / 64;
   v.pixel_words = (v.width + 31) / 32;
+  v.pixel_stride = v.height;
   // A pixel word's eight tiles never straddle two tile words (8 divides 64).
   const auto tile_size = static_cast<std::size_t>(v.tile_words) * static_cast<std::size_t>(tiles_y);
   any_.resize(tile_size);
   full_.resize(tile_size);
-  // One spare word after the last row: the kernels read pixel words in pairs.
-  pixels_.resize(static_cast<std::size_t>(v.pixel_words) * static_cast<std::size_t>(v.height) + 1);
-  pixels_.back() = 0;
+  // A spare zero column after the last (the kernels read columns in pairs),
+  // then 8 words (they read 8 rows at a time).
+  const std::size_t used =
+      static_cast<std::size_t>(v.pixel_words) * static_cast<std::size_t>(v.pixel_stride);
+  pixels_.resize(used + static_cast<std::size_t>(v.pixel_stride) + 8);
+  std::fill(pixels_.begin() + static_cast<std::ptrdiff_t>(used), pixels_.end(), 0U);
   v.any = any_.data();
   v.full = full_.data();
   v.pixels = pixels_.data();
@@ -142,6 +146,19 @@ void MaskTiles::build(const cv::Mat& mask, bool portable) {
   }
 #endif
   build_portable(mask, v, any_.data(), full_.data(), pixels_.data());
+}
+
+std::pair<bool, bool> MaskTiles::exact(int x0, int y0, int x1, int y1, bool portable) const {
+  bool none = false, all = false;
+#if defined(HULLCAP_CARVE_HAVE_AVX2)
+  static const bool have_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (have_avx2 && !portable) {
+    carve_kernel::avx2::pixels_exact(view_, x0, y0, x1, y1, none, all);
+    return {none, all};
+  }
+#endif
+  carve_kernel::portable::pixels_exact(view_, x0, y0, x1, y1, none, all);
+  return {none, all};
 }
 
 bool MaskTiles::none(int x0, int y0, int x1, int y1) const {

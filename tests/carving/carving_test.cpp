@@ -123,6 +123,41 @@ TEST(MaskTiles, LargeRectanglesAreDecidedExactly) {
   EXPECT_FALSE(t.none(0, 0, 2049, 1023));
 }
 
+// The kernels' pixel-exact rectangle test (columns of 32 pixels, 8 rows per
+// AVX2 instruction) against a count, both kernels, rectangles of every
+// width up to 32 and height up to kExactHeight, anywhere in the image
+// (column boundaries, the last column and the last rows included).
+TEST(MaskTiles, PixelExactRectanglesAgainstBruteForce) {
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int w = 1 + static_cast<int>(rng() % 150), h = 1 + static_cast<int>(rng() % 100);
+    cv::Mat m(h, w, CV_8UC1);
+    cv::randu(m, 0, 3);
+    if (trial % 2 == 0) m.setTo(0, m == 1);
+    // Some solid blocks, so both answers are true somewhere.
+    cv::rectangle(m, cv::Rect(static_cast<int>(rng() % static_cast<unsigned>(w)), 0, 40, h),
+                  cv::Scalar(trial % 3 == 0 ? 0 : 200), cv::FILLED);
+    MaskTiles t;
+    t.build(m);
+    int nones = 0, alls = 0;
+    for (int q = 0; q < 400; ++q) {
+      const int x0 = static_cast<int>(rng() % static_cast<unsigned>(w));
+      const int y0 = static_cast<int>(rng() % static_cast<unsigned>(h));
+      const int x1 = std::min(w - 1, x0 + static_cast<int>(rng() % MaskTiles::kExactWidth));
+      const int y1 = std::min(h - 1, y0 + static_cast<int>(rng() % MaskTiles::kExactHeight));
+      const cv::Mat roi = m(cv::Range(y0, y1 + 1), cv::Range(x0, x1 + 1));
+      const int nz = cv::countNonZero(roi);
+      const std::pair<bool, bool> want{nz == 0, nz == static_cast<int>(roi.total())};
+      nones += want.first ? 1 : 0;
+      alls += want.second ? 1 : 0;
+      ASSERT_EQ(t.exact(x0, y0, x1, y1, /*portable=*/true), want)
+          << x0 << "," << y0 << " " << x1 << "," << y1;
+      ASSERT_EQ(t.exact(x0, y0, x1, y1), want) << x0 << "," << y0 << " " << x1 << "," << y1;
+    }
+    EXPECT_GT(nones + alls, 0);
+  }
+}
+
 TEST(MaskTiles, PortableAndSimdBuildsAgree) {
   std::mt19937 rng(11);
   for (int trial = 0; trial < 30; ++trial) {
