@@ -187,11 +187,72 @@ constexpr int kPixelExactHeight = MaskTiles::kExactHeight;
 
 enum class Verdict { kOutside, kInside, kMixed };
 
+// Pads a bound of u + 0.5 (or v + 0.5) for the rounding differences
+// between it and gold's arithmetic.
+inline void pad(Interval& i) {
+  const double e = 1e-6 + 1e-9 * dmax(i.lo < 0 ? -i.lo : i.lo, i.hi < 0 ? -i.hi : i.hi);
+  i.lo = i.lo - e;
+  i.hi = i.hi + e;
+}
+
+Verdict footprint(const CamParams& p, const MaskTileView& tiles, Interval u, Interval v);
+
+#if HULLCAP_CARVE_AVX2
+inline double hmin4(__m256d a, __m256d b) {
+  const __m256d m = _mm256_min_pd(a, b);
+  const __m128d h = _mm_min_pd(_mm256_castpd256_pd128(m), _mm256_extractf128_pd(m, 1));
+  return _mm_cvtsd_f64(_mm_min_sd(h, _mm_unpackhi_pd(h, h)));
+}
+inline double hmax4(__m256d a, __m256d b) {
+  const __m256d m = _mm256_max_pd(a, b);
+  const __m128d h = _mm_max_pd(_mm256_castpd256_pd128(m), _mm256_extractf128_pd(m, 1));
+  return _mm_cvtsd_f64(_mm_max_sd(h, _mm_unpackhi_pd(h, h)));
+}
+
+// classify() for an undistorted camera: the 8 corners in homogeneous pixel
+// coordinates, u + 0.5 = U / W directly (no interval arithmetic).
+Verdict classify_pinhole(const CamParams& p, const MaskTileView& tiles, int vx0, int vy0, int vz0,
+                         int vx1, int vy1, int vz1) {
+  const __m256d fx = _mm256_set_pd(1.0, 0.0, 1.0, 0.0), fy = _mm256_set_pd(1.0, 1.0, 0.0, 0.0);
+  const double dx = vx1 - vx0, dy = vy1 - vy0, dz = vz1 - vz0;
+  const auto corners = [&](std::size_t i, __m256d& lo, __m256d& hi) {
+    const double base = p.hom_origin[i] + vx0 * p.hom_x[i] + vy0 * p.hom_y[i] + vz0 * p.hom_z[i];
+    lo = _mm256_add_pd(_mm256_set1_pd(base),
+                       _mm256_add_pd(_mm256_mul_pd(fx, _mm256_set1_pd(dx * p.hom_x[i])),
+                                     _mm256_mul_pd(fy, _mm256_set1_pd(dy * p.hom_y[i]))));
+    hi = _mm256_add_pd(lo, _mm256_set1_pd(dz * p.hom_z[i]));
+  };
+  __m256d u0, u1, v0, v1, w0, w1;
+  corners(2, w0, w1);
+  const __m256d min_depth = _mm256_set1_pd(kMinDepth);
+  // Depth is linear over the box: all corners in front => the whole box is.
+  if (_mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(w0, min_depth, _CMP_GT_OQ),
+                                       _mm256_cmp_pd(w1, min_depth, _CMP_GT_OQ))) != 0xF) {
+    return Verdict::kMixed;
+  }
+  corners(0, u0, u1);
+  corners(1, v0, v1);
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d inv0 = _mm256_div_pd(one, w0), inv1 = _mm256_div_pd(one, w1);
+  const __m256d pu0 = _mm256_mul_pd(u0, inv0), pu1 = _mm256_mul_pd(u1, inv1);
+  const __m256d pv0 = _mm256_mul_pd(v0, inv0), pv1 = _mm256_mul_pd(v1, inv1);
+  // A box in front of the camera projects to the convex hull of its corners.
+  Interval u{hmin4(pu0, pu1), hmax4(pu0, pu1)};
+  Interval v{hmin4(pv0, pv1), hmax4(pv0, pv1)};
+  pad(u);
+  pad(v);
+  return footprint(p, tiles, u, v);
+}
+#endif
+
 // Bounds, in camera p's image, the round-half-up pixels of every voxel centre
 // of [vx0, vx1] x [vy0, vy1] x [vz0, vz1] (inclusive) and classifies the box
 // against the mask summary.
 Verdict classify(const CamParams& p, const MaskTileView& tiles, int vx0, int vy0, int vz0, int vx1,
                  int vy1, int vz1) {
+#if HULLCAP_CARVE_AVX2
+  if (!p.distorted) return classify_pinhole(p, tiles, vx0, vy0, vz0, vx1, vy1, vz1);
+#endif
   // Camera-space corners of the box.
   double base[3], ex[3], ey[3], ez[3];
   for (std::size_t i = 0; i < 3; ++i) {
@@ -276,15 +337,17 @@ Verdict classify(const CamParams& p, const MaskTileView& tiles, int vx0, int vy0
   }
   Interval u = scale(p.fx, x) + scale(p.skew, y) + Interval{p.cx, p.cx};
   Interval v = scale(p.fy, y) + Interval{p.cy, p.cy};
-  // Pad for the rounding differences between this bound and gold's
-  // arithmetic, and shift by the half pixel of round-half-up.
-  const auto pad = [](Interval& i) {
-    const double e = 1e-6 + 1e-9 * dmax(i.lo < 0 ? -i.lo : i.lo, i.hi < 0 ? -i.hi : i.hi);
-    i.lo = i.lo - e + 0.5;
-    i.hi = i.hi + e + 0.5;
-  };
+  // Pad, and shift by the half pixel of round-half-up.
   pad(u);
   pad(v);
+  u = u + Interval{0.5, 0.5};
+  v = v + Interval{0.5, 0.5};
+  return footprint(p, tiles, u, v);
+}
+
+// Classifies the pixels floor(u.lo) .. floor(u.hi) x floor(v.lo) ..
+// floor(v.hi) (u, v: padded bounds of u + 0.5, v + 0.5) against the mask.
+Verdict footprint(const CamParams& p, const MaskTileView& tiles, Interval u, Interval v) {
   // Pixel columns floor(u.lo) .. floor(u.hi); the comparisons below need no
   // floor, and truncation equals floor on the non-negative values converted.
   // The negated tests send NaN to "outside" as well.
@@ -589,8 +652,12 @@ class Traversal {
                                      : camera_rows<false>(c, x0, y0, z0, rows_y, rows, alive);
       if (!any) return;
     }
-    for (int r = 0; r < rows; ++r) {
-      or_bits(index(x0, y0 + r % rows_y, z0 + r / rows_y), alive[r], n);
+    const int rows_z = z1 - z0;
+    for (int k = 0, r = 0; k < rows_z; ++k) {
+      std::uint32_t first = index(x0, y0, z0 + k);
+      for (int j = 0; j < rows_y; ++j, ++r, first += static_cast<std::uint32_t>(f_.nx)) {
+        or_bits(first, alive[r], n);
+      }
     }
   }
 
@@ -650,6 +717,7 @@ class Traversal {
     const __m256i pixel_stride = _mm256_set1_epi32(t.pixel_stride);
     const __m256i low5 = _mm256_set1_epi32(31);
     std::uint32_t left = 0;
+    std::int64_t tests = 0;
     for (int k = 0; k < rows_z; ++k) {
       for (int j = 0; j < rows_y; j += 2) {
         const int r0 = j + rows_y * k;
@@ -689,7 +757,7 @@ class Traversal {
                      _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32(bits, 31)))) &
                  in_bits;
         }
-        counters_.leaf_tests += two ? 2 * kLeaf : kLeaf;
+        tests += two ? 2 * kLeaf : kLeaf;
         // Gold's arithmetic for the doubtful ones: bit-identity rests on this.
         for (std::uint32_t d = doubt; d != 0; d &= d - 1) {
           const int l = std::countr_zero(d);
@@ -703,6 +771,7 @@ class Traversal {
         left |= keep;
       }
     }
+    counters_.leaf_tests += tests;
     return left != 0 ? 1 : 0;
   }
 #endif
