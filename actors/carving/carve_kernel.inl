@@ -551,9 +551,64 @@ inline RowVerdict row_test(const RowConsts& k, double bx, double by, double bz) 
 
 #endif
 
+#if HULLCAP_CARVE_AVX2
+// The float32 leaf path's error bound (see Traversal::camera_rows_f32):
+// bound u, v (pixels) for values of magnitude at most mag[3] (U, V, W) with
+// W >= wmin; ok only where it is below kMaxFloatBound.
+struct FloatBound {
+  double u = 0, v = 0;
+  bool ok = false;
+};
+
+// 3 (|hx| + |hy| + |hz|): the most a leaf's centres differ from its first
+// centre in component a.
+inline double leaf_span(const CamParams& p, std::size_t a) {
+  return 3.0 * (dabs(p.hom_x[a]) + dabs(p.hom_y[a]) + dabs(p.hom_z[a]));
+}
+
+inline FloatBound float_bound(const CamParams& p, const double* mag, double wmin) {
+  constexpr double kUnit = 1.0 / 16777216.0;  // 2^-24
+  const double ew = 4.0 * kUnit * mag[2];
+  const double den = wmin - ew;
+  if (!(den > kMinDepth)) return {};
+  const auto bound = [&](double m, int side) {
+    const double q1 = side + 3.0;  // Q + 1
+    return 1.01 * ((4.0 * kUnit * m + q1 * ew) / den + 3.0 * kUnit * q1) + 1e-6;
+  };
+  const FloatBound b{bound(mag[0], p.width), bound(mag[1], p.height), true};
+  if (!(b.u < kMaxFloatBound && b.v < kMaxFloatBound)) return {};
+  return b;
+}
+#endif
+
 class Traversal {
  public:
-  Traversal(const Frame& f, Counters& counters) : f_(f), counters_(counters) {}
+  Traversal(const Frame& f, Counters& counters) : f_(f), counters_(counters) {
+#if HULLCAP_CARVE_AVX2
+    // The float leaf path's bound over the whole grid, per undistorted
+    // camera: every value a leaf computes is within leaf_span of a voxel of
+    // the grid, and |.| and W over the grid take their extremes at its 8
+    // corners (affine in the voxel indices).
+    for (int c = 0; c < f.cameras && c < 32; ++c) {
+      const CamParams& p = f.params[static_cast<std::size_t>(c)];
+      if (p.distorted) continue;
+      double mag[3], wmin = 0;
+      for (std::size_t a = 0; a < 3; ++a) {
+        double hi = 0, lo = 0;
+        for (int corner = 0; corner < 8; ++corner) {
+          const double v = p.hom_origin[a] + ((corner & 1) != 0 ? f.nx - 1 : 0) * p.hom_x[a] +
+                           ((corner & 2) != 0 ? f.ny - 1 : 0) * p.hom_y[a] +
+                           ((corner & 4) != 0 ? f.nz - 1 : 0) * p.hom_z[a];
+          hi = corner == 0 ? dabs(v) : dmax(hi, dabs(v));
+          lo = corner == 0 ? v : dmin(lo, v);
+        }
+        mag[a] = hi + leaf_span(p, a);
+        if (a == 2) wmin = lo - leaf_span(p, a);
+      }
+      grid_bound_[static_cast<std::size_t>(c)] = float_bound(p, mag, wmin);
+    }
+#endif
+  }
 
   void node(int x0, int y0, int z0, int size, std::uint32_t active) {
     const int x1 = imin(x0 + size, f_.nx), y1 = imin(y0 + size, f_.ny), z1 = imin(z0 + size, f_.nz);
@@ -688,22 +743,24 @@ class Traversal {
   int camera_rows_f32(int c, int x0, int y0, int z0, int rows_y, int rows_z, std::uint32_t* alive) {
     const CamParams& p = f_.params[static_cast<std::size_t>(c)];
     const MaskTileView& t = f_.tiles[static_cast<std::size_t>(c)];
-    constexpr double kUnit = 1.0 / 16777216.0;  // 2^-24
-    double o[3], mag[3], span[3];
+    double o[3];
     for (std::size_t a = 0; a < 3; ++a) {
       o[a] = p.hom_origin[a] + x0 * p.hom_x[a] + y0 * p.hom_y[a] + z0 * p.hom_z[a];
-      span[a] = 3.0 * (dabs(p.hom_x[a]) + dabs(p.hom_y[a]) + dabs(p.hom_z[a]));
-      mag[a] = dabs(o[a]) + span[a];
     }
-    const double ew = 4.0 * kUnit * mag[2];
-    const double den = o[2] - span[2] - ew;
-    if (!(den > kMinDepth)) return -1;
-    const auto bound = [&](double m, int side) {
-      const double q1 = side + 3.0;  // Q + 1
-      return 1.01 * ((4.0 * kUnit * m + q1 * ew) / den + 3.0 * kUnit * q1) + 1e-6;
-    };
-    const double bu = bound(mag[0], p.width), bv = bound(mag[1], p.height);
-    if (!(bu < kMaxFloatBound && bv < kMaxFloatBound)) return -1;
+    // The whole grid's bound where it is tight enough, else this leaf's.
+    const FloatBound& g = grid_bound_[static_cast<std::size_t>(c)];
+    double bu = g.u, bv = g.v;
+    if (!g.ok) {
+      double mag[3], span[3];
+      for (std::size_t a = 0; a < 3; ++a) {
+        span[a] = leaf_span(p, a);
+        mag[a] = dabs(o[a]) + span[a];
+      }
+      const FloatBound b = float_bound(p, mag, o[2] - span[2]);
+      if (!b.ok) return -1;
+      bu = b.u;
+      bv = b.v;
+    }
     const __m256 lu = _mm256_loadu_ps(p.hom_lanes[0].data());
     const __m256 lv = _mm256_loadu_ps(p.hom_lanes[1].data());
     const __m256 lw = _mm256_loadu_ps(p.hom_lanes[2].data());
@@ -743,20 +800,18 @@ class Traversal {
             _mm256_and_ps(_mm256_cmp_ps(pv, zero, _CMP_GE_OQ), _mm256_cmp_ps(pv, h, _CMP_LT_OQ)));
         const std::uint32_t in_bits =
             static_cast<std::uint32_t>(_mm256_movemask_ps(inside)) & live & ~doubt;
-        std::uint32_t keep = 0;
-        if (in_bits != 0) {
-          // Pixels outside the image read word 0 (ignored).
-          const __m256i iu = _mm256_cvttps_epi32(_mm256_and_ps(inside, pu));
-          const __m256i iv = _mm256_cvttps_epi32(_mm256_and_ps(inside, pv));
-          const __m256i word_index =
-              _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(iu, 5), pixel_stride), iv);
-          const __m256i words =
-              _mm256_i32gather_epi32(reinterpret_cast<const int*>(t.pixels), word_index, 4);
-          const __m256i bits = _mm256_srlv_epi32(words, _mm256_and_si256(iu, low5));
-          keep = static_cast<std::uint32_t>(
-                     _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32(bits, 31)))) &
-                 in_bits;
-        }
+        // No branch on in_bits (it is data-dependent at the silhouette's edge):
+        // pixels outside the image read word 0 (ignored).
+        const __m256i iu = _mm256_cvttps_epi32(_mm256_and_ps(inside, pu));
+        const __m256i iv = _mm256_cvttps_epi32(_mm256_and_ps(inside, pv));
+        const __m256i word_index =
+            _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(iu, 5), pixel_stride), iv);
+        const __m256i words =
+            _mm256_i32gather_epi32(reinterpret_cast<const int*>(t.pixels), word_index, 4);
+        const __m256i bits = _mm256_srlv_epi32(words, _mm256_and_si256(iu, low5));
+        std::uint32_t keep = static_cast<std::uint32_t>(_mm256_movemask_ps(
+                                 _mm256_castsi256_ps(_mm256_slli_epi32(bits, 31)))) &
+                             in_bits;
         tests += two ? 2 * kLeaf : kLeaf;
         // Gold's arithmetic for the doubtful ones: bit-identity rests on this.
         for (std::uint32_t d = doubt; d != 0; d &= d - 1) {
@@ -809,6 +864,9 @@ class Traversal {
   const Frame& f_;
   Counters& counters_;
   int hint_ = 0;  // camera that carved the last node
+#if HULLCAP_CARVE_AVX2
+  FloatBound grid_bound_[32] = {};
+#endif
 };
 
 }  // namespace
