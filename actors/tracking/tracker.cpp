@@ -85,6 +85,10 @@ void TrackerOptions::check() const {
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
           "must be in [0, 0.3) (of L_stat)");
+  require(pelvis_above_crotch_ratio > -0.2 && pelvis_above_crotch_ratio < 0.3,
+          "pelvis_above_crotch_ratio", "must be in (-0.2, 0.3) (of L_stat)");
+  require(hip_above_crotch_ratio > -0.2 && hip_above_crotch_ratio < 0.3, "hip_above_crotch_ratio",
+          "must be in (-0.2, 0.3) (of L_stat)");
   require(hip_half_width_ratio > 0 && hip_half_width_ratio < 0.3, "hip_half_width_ratio",
           "must be in (0, 0.3) (of L_stat)");
   require(facing_max_step > 0 && facing_max_step <= 3.1416, "facing_max_step",
@@ -105,7 +109,7 @@ void TrackerOptions::check() const {
   require(join_distance > 0, "join_distance", "must be > 0 m");
   require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
   require(min_voxels >= 1, "min_voxels", "must be >= 1 voxel");
-  require(max_edge_voxels >= 0, "max_edge_voxels", "must be >= 0 voxels");
+  require(max_edge_area >= 0, "max_edge_area", "must be >= 0 m^2");
   require(max_face_jump > 0, "max_face_jump", "must be > 0 m");
   require(bone_tolerance > 0, "bone_tolerance", "must be > 0 (fraction)");
   require(min_stature > 0 && max_stature > min_stature, "min_stature/max_stature",
@@ -151,6 +155,99 @@ void Tracker::set_body(double stature) {
     body_.shoulder_half_width =
         std::clamp(*q - o.shoulder_surface_ratio * stature, 0.04 * stature, 0.2 * stature);
   }
+  body_.pelvis_drop = o.pelvis_ratio > 0 ? o.pelvis_ratio * stature : body_.torso_length;
+  body_.hip_drop = body_.pelvis_drop + o.hip_drop_ratio * stature;
+  body_.crotch_drop = 0;
+  if (o.measure_crotch && !crotch_drops_.empty()) {
+    // One of the highest crotches seen (legs together or a coarse hull only
+    // lower it), not the highest: a frame's fit can leave the torso axis
+    // and see a false gap.
+    tmp_widths_ = crotch_drops_;
+    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 5);
+    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+    body_.crotch_drop = *q;
+    body_.pelvis_drop = body_.crotch_drop - o.pelvis_above_crotch_ratio * stature;
+    body_.hip_drop = body_.crotch_drop - o.hip_above_crotch_ratio * stature;
+  }
+  if (o.measure_thigh && body_.crotch_drop > 0 && knees_local_.size() >= 8) {
+    const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, 0);
+    tmp_widths_.clear();
+    for (const Vec3& k : knees_local_) tmp_widths_.push_back((k - hip).norm());
+    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
+    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+    body_.thigh = std::clamp(*q, 0.18 * stature, 0.32 * stature);
+  }
+}
+
+double Tracker::crotch_extent() const {
+  // The top of the gap between the legs, seen from the front (voxels
+  // projected along D_b2f: legs apart sideways) and from the side (along
+  // D_l2r: a stride). In each projection, columns within 3 cm either side
+  // of the torso axis are scanned down from below the chest; the first run
+  // of empty cells at least 4 cm long, with voxels beside the columns on
+  // both sides all along it (the two legs), starts the gap. The highest gap is the
+  // crotch. Distance from B along D_t2d; -1 if no gap is seen.
+  const double h = body_.stature;
+  const double cell = grid_.voxel_size().z();
+  const double u0 = 0.2 * h;
+  const double u1 = 0.55 * h;
+  constexpr int kMaxRows = 256;
+  const int rows = std::min(kMaxRows, static_cast<int>(std::ceil((u1 - u0) / cell)));
+  constexpr int kMaxCols = 9;
+  // Columns within 3 cm of the axis (inside the trunk's depth at any grid).
+  const int half_cols = std::clamp(static_cast<int>(std::lround(0.03 / cell)), 1, kMaxCols / 2);
+  // A gap at least 4 cm (and two cells) long.
+  const int gap = std::max(2, static_cast<int>(std::ceil(0.04 / cell)));
+  // [projection][column][row]: 0 = front view (columns along D_l2r), 1 = side view.
+  std::array<std::array<std::array<bool, kMaxRows>, kMaxCols>, 2> occ{};
+  // [projection][side][row]: voxels beside the columns, on either side (the legs).
+  std::array<std::array<std::array<bool, kMaxRows>, 2>, 2> flank{};
+  const double inner = (half_cols + 0.5) * cell;
+  const double reach = 0.15 * h;  // how far along the projection direction voxels count
+  for (const Point3f& pf : pts_) {
+    const Vec3 q = pf.cast<double>() - cur_.b;
+    const double u = q.dot(cur_.t2d);
+    if (u < u0 || u >= u1) continue;
+    const auto r = static_cast<std::size_t>((u - u0) / cell);
+    if (r >= static_cast<std::size_t>(rows)) continue;
+    const double lat = q.dot(cur_.l2r);
+    const double fwd = q.dot(cur_.b2f);
+    if (std::abs(fwd) <= reach) {
+      const long c = std::lround(lat / cell) + half_cols;
+      if (c >= 0 && c <= 2 * half_cols) occ[0][static_cast<std::size_t>(c)][r] = true;
+      if (std::abs(lat) > inner && std::abs(lat) <= reach) flank[0][lat > 0 ? 1 : 0][r] = true;
+    }
+    if (std::abs(lat) <= reach) {
+      const long c = std::lround(fwd / cell) + half_cols;
+      if (c >= 0 && c <= 2 * half_cols) occ[1][static_cast<std::size_t>(c)][r] = true;
+      if (std::abs(fwd) > inner && std::abs(fwd) <= reach) flank[1][fwd > 0 ? 1 : 0][r] = true;
+    }
+  }
+  double best = -1;
+  for (std::size_t v = 0; v < 2; ++v) {
+    for (int ci = 0; ci <= 2 * half_cols; ++ci) {
+      const auto& col = occ[v][static_cast<std::size_t>(ci)];
+      if (!col[0]) continue;  // the column must start inside the trunk
+      int empty = 0;
+      for (int r = 1; r < rows; ++r) {
+        empty = col[static_cast<std::size_t>(r)] ? 0 : empty + 1;
+        if (empty == gap) {
+          // A gap between the legs has a leg on either side of it all along;
+          // the torso axis leaving the body (a bad fit, a bend) does not.
+          const int top = r - gap + 1;
+          bool legs = true;
+          for (int k = top; k <= r; ++k) {
+            const auto uk = static_cast<std::size_t>(k);
+            legs = legs && flank[v][0][uk] && flank[v][1][uk];
+          }
+          const double u = u0 + top * cell;
+          if (legs && (best < 0 || u < best)) best = u;
+          break;
+        }
+      }
+    }
+  }
+  return best;
 }
 
 double Tracker::shoulder_extent() const {
@@ -233,7 +330,8 @@ bool Tracker::load(const TrackerInput& in, PoseResult& out) {
     edge += (x == 0 || y == 0 || x + 1 == nx || y + 1 == ny || z + 1 == nz) ? 1 : 0;
     top = std::max(top, pts_[k].z());
   }
-  if (edge > options_.max_edge_voxels) {
+  const Eigen::Vector3d evs = grid_.voxel_size();
+  if (edge * evs.x() * evs.z() > options_.max_edge_area) {
     out.reason = "person at the edge of the volume";
     return false;
   }
@@ -473,9 +571,7 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
   }
   cur_.t2d = d;
   cur_.p = b + d * body_.torso_length;
-  const double pr =
-      options_.pelvis_ratio > 0 ? options_.pelvis_ratio * body_.stature : body_.torso_length;
-  J(cur_.j, Joint::kPelvis) = b + d * pr;
+  J(cur_.j, Joint::kPelvis) = b + d * body_.pelvis_drop;
   cur_.b2f = orthogonal_unit(cur_.b2f, d, prev_.b2f);
   if (options_.torso_depth_axis) {
     // A torso is wider than deep: the least-spread direction of the torso
@@ -840,7 +936,57 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
       }
       foot[c] = s / static_cast<double>(comps_.size(static_cast<std::size_t>(c)));
     }
-    const bool zero_right = (foot[0] - p).dot(cur_.l2r) > (foot[1] - p).dot(cur_.l2r);
+    bool zero_right = (foot[0] - p).dot(cur_.l2r) > (foot[1] - p).dot(cur_.l2r);
+    // The feet's sides from their own offsets are a guess in a stride (one
+    // foot ahead of the other, both near the midline). The thighs just
+    // below the crotch lie either side of it whatever the stride: when the
+    // legs below the crotch are two components, each foot takes the side
+    // of the thigh it hangs from.
+    int side_of_foot[2] = {0, 0};  // +1 right, -1 left, 0 unknown
+    if (const double cu = crotch_extent(); cu > 0) {
+      const float cuf = static_cast<float>(cu);
+      const Point3f bf = cur_.b.cast<float>();
+      const Point3f df = cur_.t2d.cast<float>();
+      set_c_.clear();
+      tmp_ids_.clear();
+      for (std::size_t k = 0; k < pts_.size(); ++k) {
+        if (active_[k] != 0 && (pts_[k] - bf).dot(df) > cuf) {
+          set_c_.push_back(static_cast<std::uint32_t>(k));
+          tmp_ids_.push_back(ids_[k]);
+        }
+      }
+      Components& legs = hand_comps_;  // free until the next frame's hands
+      labeler_.label(grid_, tmp_ids_, legs, static_cast<std::size_t>(options_.min_component));
+      const auto band = static_cast<float>(cu + 0.1 * body_.stature);
+      for (std::size_t c = 0; c < legs.count(); ++c) {
+        // The upper thigh: the component's voxels within the band below the crotch.
+        Vec3 s = Vec3::Zero();
+        int n = 0;
+        bool has_foot[2] = {false, false};
+        const auto comp = legs.component(c);
+        for (std::uint32_t m : comp) {
+          const Point3f& q = pts_[set_c_[m]];
+          if ((q - bf).dot(df) < band) {
+            s += q.cast<double>();
+            ++n;
+          }
+        }
+        if (n < options_.min_component) continue;
+        // Which foot components it holds (a foot voxel is a leg voxel too).
+        for (int f = 0; f < 2; ++f) {
+          const auto fm = comps_.component(static_cast<std::size_t>(f));
+          const std::uint32_t probe = set_a_[fm[fm.size() / 2]];
+          has_foot[f] = std::any_of(comp.begin(), comp.end(),
+                                  [&](std::uint32_t m) { return set_c_[m] == probe; });
+        }
+        if (has_foot[0] == has_foot[1]) continue;  // both feet or none: no side from it
+        const double lat = (s / n - cur_.b).dot(cur_.l2r);
+        side_of_foot[has_foot[0] ? 0 : 1] = lat > 0 ? 1 : -1;
+      }
+    }
+    if (side_of_foot[0] != 0 && side_of_foot[1] == -side_of_foot[0]) {
+      zero_right = side_of_foot[0] > 0;
+    }
     for (int side = 0; side < 2; ++side) {
       const bool right = side == 1;
       const Vec3 v = foot[(right == zero_right) ? 0 : 1] - p;
@@ -861,10 +1007,25 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   const Point3f pf = cur_.p.cast<float>();
   const Point3f upf = up.cast<float>();
   for (auto& s : leg_sets_) s.clear();
+  // Below the crotch the legs are apart unless they touch: when the voxels
+  // there are two large components, one on either side of the body, each
+  // is all one leg's (a leg swinging past the other in a stride comes near
+  // the other's segments, and point-to-line mapping would split it).
+  leg_side_.assign(pts_.size(), -1);
+  if (!init && body_.crotch_drop > 0) split_legs_below_crotch();
   for (std::size_t k = 0; k < pts_.size(); ++k) {
     if (active_[k] == 0) continue;
     // Remains of the torso above the pelvis cap are not legs.
     if ((pts_[k] - pf).dot(upf) > 0.05F) continue;
+    if (leg_side_[k] >= 0) {
+      const int s0 = 2 * leg_side_[k];
+      const int s = distance_to_segment_sq(pts_[k], seg[s0][0], seg[s0][1]) <=
+                            distance_to_segment_sq(pts_[k], seg[s0 + 1][0], seg[s0 + 1][1])
+                        ? s0
+                        : s0 + 1;
+      leg_sets_[static_cast<std::size_t>(s)].push_back(static_cast<std::uint32_t>(k));
+      continue;
+    }
     int best = -1;
     float best_d = max2;
     for (int s = 0; s < nseg; ++s) {
@@ -929,9 +1090,13 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     // cylinder (hips wider than R_torso); the pelvis frame gives a steadier
     // hip target, blended in by hip_prior_weight (see README).
     const double hs = right ? options_.hip_half_width_ratio : -options_.hip_half_width_ratio;
-    const Vec3 prior = J(cur_.j, Joint::kPelvis) +
-                       cur_.t2d * options_.hip_drop_ratio * body_.stature +
-                       cur_.l2r * hs * body_.stature;
+    const Vec3 prior =
+        cur_.b + cur_.t2d * body_.hip_drop + cur_.l2r * hs * body_.stature;
+    if (measuring_) {
+      const Vec3 q = knee - cur_.b;
+      knees_local_.emplace_back(q.dot(cur_.t2d), (right ? 1 : -1) * q.dot(cur_.l2r),
+                                q.dot(cur_.b2f));
+    }
     const double w = options_.hip_prior_weight;
     const Vec3 target = (1 - w) * hip_far + w * prior;
     J(cur_.j, hip_j) = knee + unit_or(target - knee, up) * body_.thigh;
@@ -942,6 +1107,60 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     return false;
   }
   return true;
+}
+
+void Tracker::split_legs_below_crotch() {
+  const double cut = body_.crotch_drop + grid_.voxel_size().z();
+  const Point3f bf = cur_.b.cast<float>();
+  const Point3f df = cur_.t2d.cast<float>();
+  const auto cutf = static_cast<float>(cut);
+  set_c_.clear();
+  tmp_ids_.clear();
+  for (std::size_t k = 0; k < pts_.size(); ++k) {
+    if (active_[k] != 0 && (pts_[k] - bf).dot(df) > cutf) {
+      set_c_.push_back(static_cast<std::uint32_t>(k));
+      tmp_ids_.push_back(ids_[k]);
+    }
+  }
+  if (set_c_.empty()) return;
+  Components& legs = hand_comps_;  // the hands are done with it this frame
+  labeler_.label(grid_, tmp_ids_, legs, static_cast<std::size_t>(options_.min_component));
+  if (legs.count() < 2) return;
+  // The two largest components, each at least a tenth of the voxels below the cut.
+  std::size_t a = 0, b = 1;
+  if (legs.size(b) > legs.size(a)) std::swap(a, b);
+  for (std::size_t c = 2; c < legs.count(); ++c) {
+    if (legs.size(c) > legs.size(a)) {
+      b = a;
+      a = c;
+    } else if (legs.size(c) > legs.size(b)) {
+      b = c;
+    }
+  }
+  if (legs.size(b) * 10 < set_c_.size()) return;
+  // Sides from the upper thighs (within a tenth of L_stat below the cut).
+  const auto band = static_cast<float>(cut + 0.1 * body_.stature);
+  const Point3f lf = cur_.l2r.cast<float>();
+  double lat[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    double sum = 0;
+    int n = 0;
+    for (std::uint32_t m : legs.component(i == 0 ? a : b)) {
+      const Point3f q = pts_[set_c_[m]] - bf;
+      if (q.dot(df) < band) {
+        sum += q.dot(lf);
+        ++n;
+      }
+    }
+    if (n < options_.min_component) return;
+    lat[i] = sum / n;
+  }
+  // Either side of the midline, and clearly apart.
+  if (lat[0] * lat[1] >= 0 || std::abs(lat[0] - lat[1]) < 0.04) return;
+  for (int i = 0; i < 2; ++i) {
+    const auto side = static_cast<std::int8_t>(lat[i] > 0 ? 1 : 0);  // l2r points right
+    for (std::uint32_t m : legs.component(i == 0 ? a : b)) leg_side_[set_c_[m]] = side;
+  }
 }
 
 // ------------------------------------------------------------ the frame ---
@@ -988,7 +1207,10 @@ PoseResult Tracker::update(const TrackerInput& in) {
       ok = false;
     } else {
       shoulder_widths_.clear();
+      crotch_drops_.clear();
+      knees_local_.clear();
       set_body(stature_now_);
+      measuring_ = true;
       ok = estimate(true, out);
       if (ok) {
         for (std::size_t b = 0; b < kBones.size(); ++b) {
@@ -1001,8 +1223,10 @@ PoseResult Tracker::update(const TrackerInput& in) {
       }
     }
   } else if (ok) {
+    measuring_ = frames_since_init_ < options_.refine_frames;
     ok = estimate(false, out);
-    if (ok && !bones_plausible()) {
+    // While the body is measured (refine frames) the free bones follow it.
+    if (ok && !measuring_ && !bones_plausible()) {
       out.reason = "bone lengths violated";
       ok = false;
     }
@@ -1024,7 +1248,16 @@ PoseResult Tracker::update(const TrackerInput& in) {
         const double w = shoulder_extent();
         if (w > 0) shoulder_widths_.push_back(w);
       }
+      if (options_.measure_crotch) {
+        const double c = crotch_extent();
+        if (c > 0) crotch_drops_.push_back(c);
+      }
       set_body(stature_sum_ / frames_since_init_);
+      // The free bones' references follow the measured body while it is
+      // refined (the shoulders' width and the pelvis move to the subject's).
+      for (std::size_t b = 0; b < kBones.size(); ++b) {
+        bone_ref_[b] = (J(cur_.j, kBones[b][1]) - J(cur_.j, kBones[b][0])).norm();
+      }
     }
   } else {
     have_track_ = false;

@@ -77,6 +77,14 @@ struct TrackerOptions {
   double hip_prior_weight = 1.0;       // 0 = the paper
   double hip_drop_ratio = 0.065;       // prior: hips this far below the pelvis along D_t2d
   double hip_half_width_ratio = 0.06;  // prior: and this far to either side along D_l2r
+  // Measure the crotch (the top of the gap between the legs, below the torso
+  // axis) over the refine frames and place the pelvis and the hips' prior
+  // from it, instead of from B by pelvis_ratio and hip_drop_ratio; and the
+  // thigh length from the hips' prior to the knees.
+  bool measure_crotch = true;
+  double pelvis_above_crotch_ratio = 0.095;  // / L_stat
+  double hip_above_crotch_ratio = 0.07;      // / L_stat
+  bool measure_thigh = false;  // thigh length: median hips' prior to knee, refine frames
 
   // Initialisation: the head sphere must be at least this full of hull
   // voxels (fraction of its volume; hull input only), which tells the face
@@ -123,7 +131,10 @@ struct TrackerOptions {
 
   // Loss of track and re-initialisation.
   int min_voxels = 200;          // fewer carved voxels: nobody there (state lost / init)
-  int max_edge_voxels = 20;      // more voxels on the box's side faces: person leaving it
+  // m^2: more hull on the box's side and top faces (voxel faces) is a person
+  // leaving it; a hand or a foot reaching out of the box is not
+  // (0.07 m^2 = about 290 voxels at 128^3 of the default volume, 72 at 64^3).
+  double max_edge_area = 0.07;
   double max_face_jump = 0.3;    // m: the face moving farther between frames is a loss
   double bone_tolerance = 0.35;  // fraction: a torso / head bone off by more is a loss
   double min_stature = 1.0;      // m: shorter L_stat at init is not a standing person
@@ -164,6 +175,9 @@ struct Anthropometry {
   double calf = 0;
   double reach = 0;
   double shoulder_half_width = 0;  // shoulder joint to the torso axis, along D_l2r
+  double pelvis_drop = 0;          // B to the pelvis along D_t2d
+  double hip_drop = 0;             // B to the hips' prior along D_t2d
+  double crotch_drop = 0;          // B to the crotch along D_t2d (0 = not measured)
 };
 
 struct PoseResult {
@@ -228,9 +242,11 @@ class Tracker {
   [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;
   void carry(Joint k, bool seen);
   bool fit_legs(bool init, PoseResult& out);
+  void split_legs_below_crotch();
   bool bones_plausible() const;
   void set_body(double stature);
   [[nodiscard]] double shoulder_extent() const;
+  [[nodiscard]] double crotch_extent() const;
   void finish(PoseResult& out);
 
   // Active-set helpers (positions into pts_).
@@ -252,6 +268,11 @@ class Tracker {
   double stature_sum_ = 0;
   std::vector<double> shoulder_widths_;  // shoulder_extent() over the refine frames
   std::vector<double> tmp_widths_;
+  std::vector<double> crotch_drops_;  // crotch_extent() over the refine frames
+  // Knees in the torso frame (along D_t2d from B, outwards, forwards) over
+  // the refine frames, for the thigh length from the hips' prior.
+  std::vector<Eigen::Vector3d> knees_local_;
+  bool measuring_ = false;  // this frame is one of the refine frames
   Pose prev_{};
   Pose cur_{};
   Joints15 last_good_{};  // joints of the last tracked frame
@@ -282,6 +303,7 @@ class Tracker {
   std::vector<std::uint32_t> hand_skin_;  // skin positions of the hand candidates
   Components hand_comps_;
   std::array<std::vector<std::uint32_t>, 4> leg_sets_;  // thigh_l, calf_l, thigh_r, calf_r
+  std::vector<std::int8_t> leg_side_;  // per active position: 0 left leg, 1 right, -1 not known
 };
 
 }  // namespace hullcap
