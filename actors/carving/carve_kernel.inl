@@ -195,7 +195,8 @@ inline void pad(Interval& i) {
   i.hi = i.hi + e;
 }
 
-Verdict footprint(const CamParams& p, const MaskTileView& tiles, Interval u, Interval v);
+[[gnu::always_inline]] inline Verdict footprint(const CamParams& p, const MaskTileView& tiles,
+                                                Interval u, Interval v);
 
 #if HULLCAP_CARVE_AVX2
 inline double hmin4(__m256d a, __m256d b) {
@@ -211,8 +212,9 @@ inline double hmax4(__m256d a, __m256d b) {
 
 // classify() for an undistorted camera: the 8 corners in homogeneous pixel
 // coordinates, u + 0.5 = U / W directly (no interval arithmetic).
-Verdict classify_pinhole(const CamParams& p, const MaskTileView& tiles, int vx0, int vy0, int vz0,
-                         int vx1, int vy1, int vz1) {
+[[gnu::always_inline]] inline Verdict classify_pinhole(const CamParams& p,
+                                                       const MaskTileView& tiles, int vx0, int vy0,
+                                                       int vz0, int vx1, int vy1, int vz1) {
   const __m256d fx = _mm256_set_pd(1.0, 0.0, 1.0, 0.0), fy = _mm256_set_pd(1.0, 1.0, 0.0, 0.0);
   const double dx = vx1 - vx0, dy = vy1 - vy0, dz = vz1 - vz0;
   const auto corners = [&](std::size_t i, __m256d& lo, __m256d& hi) {
@@ -347,7 +349,7 @@ Verdict classify(const CamParams& p, const MaskTileView& tiles, int vx0, int vy0
 
 // Classifies the pixels floor(u.lo) .. floor(u.hi) x floor(v.lo) ..
 // floor(v.hi) (u, v: padded bounds of u + 0.5, v + 0.5) against the mask.
-Verdict footprint(const CamParams& p, const MaskTileView& tiles, Interval u, Interval v) {
+inline Verdict footprint(const CamParams& p, const MaskTileView& tiles, Interval u, Interval v) {
   // Pixel columns floor(u.lo) .. floor(u.hi); the comparisons below need no
   // floor, and truncation equals floor on the non-negative values converted.
   // The negated tests send NaN to "outside" as well.

@@ -382,6 +382,39 @@ TEST(CpuCarver, CentresNearRoundingBoundariesMatchGoldOnTheFloatPath) {
     }
 }
 
+// An occupancy reused frame after frame: the second result is the second
+// frame's alone, on every kernel and threading.
+TEST(CpuCarver, ReusedOccupancyHoldsOnlyTheLatestFrame) {
+  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
+  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
+  std::mt19937 rng(31);
+  for (const int nx : {64, 128, 50}) {
+    SCOPED_TRACE("nx " + std::to_string(nx));
+    const GridSpec grid = GridSpec::box({-0.3, -0.5, 0.1}, {0.4, 0.2, 0.9}, nx, 40, 36);
+    const Rig rig = testing::random_rig(grid, rng, 3);
+    const auto first = testing::random_masks(rig, rng);
+    const auto second = testing::random_masks(rig, rng);
+    CarveOptions o;
+    o.grid = grid;
+    Occupancy want_first, want;
+    GoldCarver(o).carve(rig, first, want_first);
+    GoldCarver(o).carve(rig, second, want);
+    ASSERT_FALSE(want_first == want);
+    for (const CpuKernel k : kernels) {
+      for (const int threads : {0, 1, 2}) {
+        o.threads = threads;
+        CpuCarver carver(o, k);
+        Occupancy got;
+        carver.carve(rig, first, got);
+        EXPECT_TRUE(got == want_first)
+            << "kernel " << static_cast<int>(k) << " threads " << threads;
+        carver.carve(rig, second, got);
+        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
+      }
+    }
+  }
+}
+
 TEST(CpuCarver, Avx2RequestedWithoutAvx2IsAnError) {
   if (CpuCarver::avx2_available()) {
     CarveOptions o;
