@@ -1012,7 +1012,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   // is all one leg's (a leg swinging past the other in a stride comes near
   // the other's segments, and point-to-line mapping would split it).
   leg_side_.assign(pts_.size(), -1);
-  if (!init && body_.crotch_drop > 0) split_legs_below_crotch();
+  if (!init && body_.crotch_drop > 0) out.legs_split = split_legs_below_crotch();
   for (std::size_t k = 0; k < pts_.size(); ++k) {
     if (active_[k] == 0) continue;
     // Remains of the torso above the pelvis cap are not legs.
@@ -1109,7 +1109,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   return true;
 }
 
-void Tracker::split_legs_below_crotch() {
+bool Tracker::split_legs_below_crotch() {
   const double cut = body_.crotch_drop + grid_.voxel_size().z();
   const Point3f bf = cur_.b.cast<float>();
   const Point3f df = cur_.t2d.cast<float>();
@@ -1122,10 +1122,10 @@ void Tracker::split_legs_below_crotch() {
       tmp_ids_.push_back(ids_[k]);
     }
   }
-  if (set_c_.empty()) return;
+  if (set_c_.empty()) return false;
   Components& legs = hand_comps_;  // the hands are done with it this frame
   labeler_.label(grid_, tmp_ids_, legs, static_cast<std::size_t>(options_.min_component));
-  if (legs.count() < 2) return;
+  if (legs.count() < 2) return false;
   // The two largest components, each at least a tenth of the voxels below the cut.
   std::size_t a = 0, b = 1;
   if (legs.size(b) > legs.size(a)) std::swap(a, b);
@@ -1137,7 +1137,7 @@ void Tracker::split_legs_below_crotch() {
       b = c;
     }
   }
-  if (legs.size(b) * 10 < set_c_.size()) return;
+  if (legs.size(b) * 10 < set_c_.size()) return false;
   // Sides from the upper thighs (within a tenth of L_stat below the cut).
   const auto band = static_cast<float>(cut + 0.1 * body_.stature);
   const Point3f lf = cur_.l2r.cast<float>();
@@ -1152,15 +1152,16 @@ void Tracker::split_legs_below_crotch() {
         ++n;
       }
     }
-    if (n < options_.min_component) return;
+    if (n < options_.min_component) return false;
     lat[i] = sum / n;
   }
   // Either side of the midline, and clearly apart.
-  if (lat[0] * lat[1] >= 0 || std::abs(lat[0] - lat[1]) < 0.04) return;
+  if (lat[0] * lat[1] >= 0 || std::abs(lat[0] - lat[1]) < 0.04) return false;
   for (int i = 0; i < 2; ++i) {
     const auto side = static_cast<std::int8_t>(lat[i] > 0 ? 1 : 0);  // l2r points right
     for (std::uint32_t m : legs.component(i == 0 ? a : b)) leg_side_[set_c_[m]] = side;
   }
+  return true;
 }
 
 // ------------------------------------------------------------ the frame ---

@@ -191,6 +191,7 @@ struct PoseResult {
   int head_iterations = 0;
   int torso_iterations = 0;
   int active_voxels = 0;
+  bool legs_split = false;  // the legs came from their two components below the crotch
   int facing_fix = 0;  // D_b2f turned too far: 1 = sign turned back, 2 = previous kept
   const char* reason = "";  // why the frame is init / lost (static string)
   Anthropometry body{};
@@ -242,7 +243,7 @@ class Tracker {
   [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;
   void carry(Joint k, bool seen);
   bool fit_legs(bool init, PoseResult& out);
-  void split_legs_below_crotch();
+  bool split_legs_below_crotch();
   bool bones_plausible() const;
   void set_body(double stature);
   [[nodiscard]] double shoulder_extent() const;

@@ -438,6 +438,68 @@ TEST(Tracker, MeasuresTheShouldersHalfWidth) {
   EXPECT_NEAR(rp.back().body.shoulder_half_width, 0.2 * rp.back().body.stature, 1e-9);
 }
 
+TEST(Tracker, MeasuresTheCrotchAndPlacesThePelvisFromIt) {
+  // Legs apart: the gap between them is seen below the torso, and the
+  // pelvis and hips follow it rather than the fixed ratio from B.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(
+      tracker, g, 35,
+      [](int i) {
+        PuppetParams p;
+        p.hip_abduction = {0.12, 0.12};
+        p.hip_flexion = {0.1 * std::sin(0.3 * i), -0.1 * std::sin(0.3 * i)};
+        return p;
+      },
+      &truth);
+  const PoseResult& last = rs.back();
+  ASSERT_EQ(last.state, TrackState::kTracking) << describe(last, truth.back());
+  const double h = last.body.stature;
+  EXPECT_GT(last.body.crotch_drop, 0.3 * h);
+  EXPECT_LT(last.body.crotch_drop, 0.5 * h);
+  EXPECT_NEAR(last.body.pelvis_drop, last.body.crotch_drop - 0.095 * h, 1e-9);
+  for (Joint k : {Joint::kPelvis, Joint::kHipL, Joint::kHipR}) {
+    EXPECT_LT(joint_error(last, truth.back(), idx(k)), 0.06) << describe(last, truth.back());
+  }
+  // Not measured when turned off: the fixed ratio from B.
+  TrackerOptions fixed;
+  fixed.measure_crotch = false;
+  Tracker plain(fixed);
+  const auto rp = run(plain, g, 5, [](int) { return PuppetParams{}; });
+  ASSERT_EQ(rp.back().state, TrackState::kTracking);
+  EXPECT_EQ(rp.back().body.crotch_drop, 0);
+  EXPECT_NEAR(rp.back().body.pelvis_drop, fixed.pelvis_ratio * rp.back().body.stature, 1e-9);
+}
+
+TEST(Tracker, KeepsTheLegsOnTheirSidesThroughFastStrides) {
+  // Running strides: each calf swings past the other leg's segments; the
+  // legs' components below the crotch keep every voxel on its own side.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto script = [](int i) {
+    PuppetParams p;
+    if (i < 35) return p;  // standing while the body is measured
+    const double ph = 1.0 * (i - 35);
+    p.hip_flexion = {0.7 * std::sin(ph), -0.7 * std::sin(ph)};
+    p.knee_flexion = {0.8 + 0.8 * std::sin(ph - 1.2), 0.8 - 0.8 * std::sin(ph - 1.2)};
+    return p;
+  };
+  const auto rs = run(tracker, g, 80, script, &truth);
+  int bad = 0;
+  int split = 0;
+  for (std::size_t i = 35; i < rs.size(); ++i) {
+    ASSERT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
+    split += rs[i].legs_split ? 1 : 0;
+    for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
+      bad += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
+    }
+  }
+  EXPECT_LE(bad, 4);
+  EXPECT_GT(split, 30);  // of 45 stride frames
+}
+
 TEST(Tracker, FacingTurnsAtMostTheMaximumStepPerFrame) {
   // With a step limit below the turn rate the facing direction is held (a
   // larger turn is taken for a bad fit); the default limit follows it.
