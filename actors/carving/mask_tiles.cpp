@@ -40,21 +40,48 @@ std::uint32_t every_fourth_portable(std::uint32_t x) {
   return r;
 }
 
+// The tail of a row (the last, partial pixel column): its 4 pixel words and
+// the any / full bits of its 8 tiles. Pixels past the right edge count as
+// non-zero for "full": rectangle tests never reach them.
+void tail_column(const std::uint8_t* const* in, int c, int tail, std::uint32_t* p,
+                 std::uint32_t& any8, std::uint32_t& full8) {
+  for (int r = 0; r < kTile; ++r) p[r] = pixel_bits_portable(in[r] + 32 * c, tail);
+  const std::uint32_t beyond = ~((std::uint32_t{1} << tail) - 1);
+  // Bit 4i of a4 (f4): any (all) of bits 4i .. 4i + 3.
+  std::uint32_t a4 = p[0] | p[1] | p[2] | p[3];
+  a4 |= a4 >> 2;
+  a4 |= a4 >> 1;
+  std::uint32_t f4 = (p[0] & p[1] & p[2] & p[3]) | beyond;
+  f4 &= f4 >> 2;
+  f4 &= f4 >> 1;
+  any8 = every_fourth_portable(a4);
+  full8 = every_fourth_portable(f4);
+}
+
+// A whole pixel column (32 pixels) of a tile row, portably.
+void column_portable(const std::uint8_t* const* in, int c, std::uint32_t* p, std::uint32_t& any8,
+                     std::uint32_t& full8) {
+  for (int r = 0; r < kTile; ++r) p[r] = pixel_bits_portable(in[r] + 32 * c, 32);
+  std::uint32_t a4 = p[0] | p[1] | p[2] | p[3];
+  a4 |= a4 >> 2;
+  a4 |= a4 >> 1;
+  std::uint32_t f4 = p[0] & p[1] & p[2] & p[3];
+  f4 &= f4 >> 2;
+  f4 &= f4 >> 1;
+  any8 = every_fourth_portable(a4);
+  full8 = every_fourth_portable(f4);
+}
+
 // One pass over the mask, four rows (one tile row) at a time: the pixel
-// words of each row, and the tile row's "any" and "full" bits from them.
-// `word` turns 32 bytes into a pixel word, `gather` compresses every fourth
-// bit.
-template <typename WordFn, typename GatherFn>
+// words of each row, and the tile row's "any" and "full" bits. `column`
+// does a whole 32-pixel column of the four rows.
+template <typename ColumnFn>
 [[gnu::always_inline]] inline void build_rows(const cv::Mat& mask, MaskTileView& v,
                                               std::uint64_t* any, std::uint64_t* full,
-                                              std::uint32_t* pixels, WordFn&& word,
-                                              GatherFn&& gather) {
+                                              std::uint32_t* pixels, ColumnFn&& column) {
   const int w = v.width, h = v.height;
-  const int whole = w / 32;         // 32-pixel words wholly inside the row
-  const int tail = w - 32 * whole;  // pixels of the last, partial word
-  // Pixels past the right edge count as non-zero for "full": rectangle tests
-  // never reach them.
-  const std::uint32_t beyond = tail == 0 ? 0U : ~((std::uint32_t{1} << tail) - 1);
+  const int whole = w / 32;         // 32-pixel columns wholly inside the row
+  const int tail = w - 32 * whole;  // pixels of the last, partial column
   const auto ps = static_cast<std::size_t>(v.pixel_stride);
   const auto tw = static_cast<std::size_t>(v.tile_words);
   const int tiles_y = (h + kTile - 1) / kTile;
@@ -70,47 +97,68 @@ template <typename WordFn, typename GatherFn>
     }
     std::uint64_t* a_row = any + static_cast<std::size_t>(ty) * tw;
     std::uint64_t* f_row = full + static_cast<std::size_t>(ty) * tw;
-    std::fill(a_row, a_row + tw, 0);
-    std::fill(f_row, f_row + tw, 0);
-    for (int c = 0; c < v.pixel_words; ++c) {
-      std::uint32_t p[kTile];
-      for (int r = 0; r < kTile; ++r) {
-        p[r] = c < whole ? word(in[r] + 32 * c) : pixel_bits_portable(in[r] + 32 * c, tail);
-        pixels[static_cast<std::size_t>(c) * ps + out[r]] = p[r];
+    // A tile word holds the tiles of 8 pixel columns: gathered in registers,
+    // stored once (every tile word of the row is stored, none read).
+    std::uint64_t a_word = 0, f_word = 0;
+    const auto add = [&](int c, const std::uint32_t* p, std::uint32_t any8, std::uint32_t full8) {
+      std::uint32_t* col = pixels + static_cast<std::size_t>(c) * ps;
+      for (int r = 0; r < kTile; ++r) col[out[r]] = p[r];
+      const int t = 8 * (c & 7);  // first tile of this column in its tile word
+      a_word |= static_cast<std::uint64_t>(any8) << t;
+      f_word |= static_cast<std::uint64_t>(full8) << t;
+      if ((c & 7) == 7 || c == v.pixel_words - 1) {
+        a_row[c >> 3] = a_word;
+        f_row[c >> 3] = f_word;
+        a_word = 0;
+        f_word = 0;
       }
-      const std::uint32_t a = p[0] | p[1] | p[2] | p[3];
-      const std::uint32_t f = (p[0] & p[1] & p[2] & p[3]) | (c < whole ? 0U : beyond);
-      const std::uint32_t a4 = a | (a >> 1) | (a >> 2) | (a >> 3);
-      const std::uint32_t f4 = f & (f >> 1) & (f >> 2) & (f >> 3);
-      const int t = 8 * c;  // first tile of this pixel word
-      a_row[t >> 6] |= static_cast<std::uint64_t>(gather(a4)) << (t & 63);
-      f_row[t >> 6] |= static_cast<std::uint64_t>(gather(f4)) << (t & 63);
+    };
+    for (int c = 0; c < whole; ++c) {
+      std::uint32_t p[kTile], any8 = 0, full8 = 0;
+      column(in, c, p, any8, full8);
+      add(c, p, any8, full8);
+    }
+    if (tail != 0) {
+      std::uint32_t p[kTile], any8 = 0, full8 = 0;
+      tail_column(in, whole, tail, p, any8, full8);
+      add(whole, p, any8, full8);
     }
   }
 }
 
-std::uint32_t pixel_word_portable(const std::uint8_t* p) { return pixel_bits_portable(p, 32); }
-
 void build_portable(const cv::Mat& mask, MaskTileView& v, std::uint64_t* any, std::uint64_t* full,
                     std::uint32_t* pixels) {
-  build_rows(mask, v, any, full, pixels, pixel_word_portable, every_fourth_portable);
+  build_rows(mask, v, any, full, pixels, column_portable);
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
-[[gnu::target("avx2")]] inline std::uint32_t pixel_word_avx2(const std::uint8_t* p) {
-  const __m256i px = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
-  return ~static_cast<std::uint32_t>(
-      _mm256_movemask_epi8(_mm256_cmpeq_epi8(px, _mm256_setzero_si256())));
+// A whole column with AVX2: each row's bits by compare + movemask; a tile
+// (4 pixels x 4 rows) is one 32-bit lane of the rows' OR (any) and minimum
+// (full) bytes.
+[[gnu::target("avx2")]] inline void column_avx2(const std::uint8_t* const* in, int c,
+                                                std::uint32_t* p, std::uint32_t& any8,
+                                                std::uint32_t& full8) {
+  const __m256i zero = _mm256_setzero_si256();
+  __m256i row[kTile];
+  for (int r = 0; r < kTile; ++r) {
+    row[r] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(in[r] + 32 * c));
+    p[r] = ~static_cast<std::uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi8(row[r], zero)));
+  }
+  const __m256i o =
+      _mm256_or_si256(_mm256_or_si256(row[0], row[1]), _mm256_or_si256(row[2], row[3]));
+  const __m256i m =
+      _mm256_min_epu8(_mm256_min_epu8(row[0], row[1]), _mm256_min_epu8(row[2], row[3]));
+  any8 = ~static_cast<std::uint32_t>(
+             _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(o, zero)))) &
+         0xFFU;
+  // Lanes without a zero byte: every pixel of the tile non-zero.
+  full8 = static_cast<std::uint32_t>(_mm256_movemask_ps(
+      _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_cmpeq_epi8(m, zero), zero))));
 }
 
-[[gnu::target("bmi2")]] inline std::uint32_t every_fourth_bmi2(std::uint32_t x) {
-  return _pext_u32(x, 0x11111111U);
-}
-
-[[gnu::target("avx2,bmi2")]] void build_avx2(const cv::Mat& mask, MaskTileView& v,
-                                             std::uint64_t* any, std::uint64_t* full,
-                                             std::uint32_t* pixels) {
-  build_rows(mask, v, any, full, pixels, pixel_word_avx2, every_fourth_bmi2);
+[[gnu::target("avx2")]] void build_avx2(const cv::Mat& mask, MaskTileView& v, std::uint64_t* any,
+                                        std::uint64_t* full, std::uint32_t* pixels) {
+  build_rows(mask, v, any, full, pixels, column_avx2);
 }
 #endif
 
@@ -139,7 +187,7 @@ void MaskTiles::build(const cv::Mat& mask, bool portable) {
   v.full = full_.data();
   v.pixels = pixels_.data();
 #if defined(__x86_64__) && defined(__GNUC__)
-  static const bool have_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");
+  static const bool have_avx2 = __builtin_cpu_supports("avx2");
   if (have_avx2 && !portable) {
     build_avx2(mask, v, any_.data(), full_.data(), pixels_.data());
     return;
