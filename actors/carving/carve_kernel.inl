@@ -775,6 +775,17 @@ class Traversal {
     const __m256 one = _mm256_set1_ps(1.0F), zero = _mm256_setzero_ps();
     const __m256i pixel_stride = _mm256_set1_epi32(t.pixel_stride);
     const __m256i low5 = _mm256_set1_epi32(31);
+    // The first centre of every row pair (j = 0, 2; k = 0 .. 3) in double,
+    // rounded to float once: index 4 * (j / 2) + k.
+    alignas(16) float base[3][8];
+    const __m256d kk = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+    for (std::size_t a = 0; a < 3; ++a) {
+      const __m256d b0 =
+          _mm256_add_pd(_mm256_set1_pd(o[a]), _mm256_mul_pd(kk, _mm256_set1_pd(p.hom_z[a])));
+      const __m256d b2 = _mm256_add_pd(b0, _mm256_set1_pd(2.0 * p.hom_y[a]));
+      _mm_store_ps(base[a], _mm256_cvtpd_ps(b0));
+      _mm_store_ps(base[a] + 4, _mm256_cvtpd_ps(b2));
+    }
     std::uint32_t left = 0;
     std::int64_t tests = 0;
     for (int k = 0; k < rows_z; ++k) {
@@ -783,12 +794,10 @@ class Traversal {
         const bool two = j + 1 < rows_y;
         const std::uint32_t live = alive[r0] | (two ? alive[r0 + 1] << 4 : 0U);
         if (live == 0) continue;
-        const auto row = [&](std::size_t a) {
-          return static_cast<float>(o[a] + j * p.hom_y[a] + k * p.hom_z[a]);
-        };
-        const __m256 U = _mm256_add_ps(_mm256_set1_ps(row(0)), lu);
-        const __m256 V = _mm256_add_ps(_mm256_set1_ps(row(1)), lv);
-        const __m256 W = _mm256_add_ps(_mm256_set1_ps(row(2)), lw);
+        const int q = 2 * j + k;  // 4 * (j / 2) + k
+        const __m256 U = _mm256_add_ps(_mm256_broadcast_ss(base[0] + q), lu);
+        const __m256 V = _mm256_add_ps(_mm256_broadcast_ss(base[1] + q), lv);
+        const __m256 W = _mm256_add_ps(_mm256_broadcast_ss(base[2] + q), lw);
         const __m256 inv = _mm256_div_ps(one, W);
         const __m256 fu = _mm256_mul_ps(U, inv), fv = _mm256_mul_ps(V, inv);
         const __m256 pu = _mm256_floor_ps(fu), pv = _mm256_floor_ps(fv);
