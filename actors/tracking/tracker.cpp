@@ -82,6 +82,7 @@ void TrackerOptions::check() const {
   require(elbow_candidates >= 0 && elbow_candidates <= 360, "elbow_candidates",
           "must be in [0, 360]");
   require(elbow_outward_weight >= 0, "elbow_outward_weight", "must be >= 0");
+  require(arm_swap_margin >= 0, "arm_swap_margin", "must be >= 0 samples");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
           "must be in [0, 0.3) (of L_stat)");
@@ -613,6 +614,7 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
 // ---------------------------------------------------------------- hands ---
 
 bool Tracker::fit_hands(bool init, PoseResult& out) {
+  hands_case_ = HandsCase::kNone;
   // The limb voxels (hull minus head and torso), for the elbow search.
   have_limb_occ_ = options_.use_hull && options_.elbow_candidates > 0;
   if (have_limb_occ_) {
@@ -789,6 +791,7 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
   }
   for (Joint k : {Joint::kHandL, Joint::kElbowL}) carry(k, seen_l);
   for (Joint k : {Joint::kHandR, Joint::kElbowR}) carry(k, seen_r);
+  hands_case_ = out.hands;
   return true;
 }
 
@@ -804,8 +807,21 @@ bool Tracker::limb_voxel(const Vec3& p) const {
   return grid_.locate(p, &v) && limb_occ_.get(v.x(), v.y(), v.z());
 }
 
+int Tracker::arm_score(const Vec3& shoulder, const Vec3& elbow, const Vec3& hand) const {
+  // Limb voxels the two segments run through (the shoulder end lies in the
+  // torso, so the upper arm is sampled from its middle).
+  constexpr int kSamples = 6;
+  int s = 0;
+  for (int i = 0; i < kSamples; ++i) {
+    const double t = static_cast<double>(i) / kSamples;
+    s += limb_voxel(elbow + (hand - elbow) * (0.8 * t)) ? 1 : 0;
+    s += limb_voxel(elbow + (shoulder - elbow) * (0.6 * t)) ? 1 : 0;
+  }
+  return s;
+}
+
 Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand, const Vec3& guess,
-                                         const Vec3& lateral) const {
+                                         const Vec3& lateral, int* score_out) const {
   // The elbow lies on the circle where the sphere of radius L_arm about the
   // shoulder meets the sphere of the forearm length about the hand.
   const double la = body_.arm;
@@ -814,7 +830,13 @@ Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
   const double d = (hand - shoulder).norm();
   const Vec3 u = unit_or(hand - shoulder, -Vec3::UnitZ());
   if (d >= la + lf || d <= std::abs(la - lf)) {
-    return shoulder + u * (d >= la + lf ? la : la * d / std::max(la + lf, 1e-9));
+    const Vec3 e = shoulder + u * (d >= la + lf ? la : la * d / std::max(la + lf, 1e-9));
+    // A hand out of the arm's reach (beyond 10 % slack for the lengths'
+    // error) cannot hang from this shoulder: no score.
+    if (score_out != nullptr) {
+      *score_out = have_limb_occ_ && d <= 1.1 * (la + lf) ? arm_score(shoulder, e, hand) : 0;
+    }
+    return e;
   }
   const double a = (d * d + la * la - lf * lf) / (2 * d);
   const double r = std::sqrt(std::max(0.0, la * la - a * a));
@@ -822,26 +844,22 @@ Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
   const Vec3 e1 = orthogonal_unit(guess - centre, u, orthogonal_unit(cur_.b2f, u, Vec3::UnitX()));
   const Vec3 nearest = centre + e1 * r;
   const int n = options_.elbow_candidates;
+  if (score_out != nullptr) *score_out = 0;
   if (!have_limb_occ_ || n <= 0) return nearest;
   // Score each candidate by the limb voxels its two segments run through
   // (the shoulder end lies in the torso, so the upper arm is sampled from
   // its middle); keep the best, near-ties to the one nearest the guess.
   const Vec3 e2 = u.cross(e1);
-  constexpr int kSamples = 6;
   int best_score = -1;
   std::array<int, 360> score{};
   for (int k = 0; k < n; ++k) {
     const double th = 2 * 3.14159265358979 * k / n;
     const Vec3 e = centre + r * (std::cos(th) * e1 + std::sin(th) * e2);
-    int s = 0;
-    for (int i = 0; i < kSamples; ++i) {
-      const double t = static_cast<double>(i) / kSamples;
-      s += limb_voxel(e + (hand - e) * (0.8 * t)) ? 1 : 0;
-      s += limb_voxel(e + (shoulder - e) * (0.6 * t)) ? 1 : 0;
-    }
+    const int s = arm_score(shoulder, e, hand);
     score[static_cast<std::size_t>(k)] = s;
     best_score = std::max(best_score, s);
   }
+  if (score_out != nullptr) *score_out = best_score;
   const Vec3 outward = unit_or(lateral - cur_.b2f, lateral);
   Vec3 best = nearest;
   double best_d = std::numeric_limits<double>::max();
@@ -873,6 +891,28 @@ void Tracker::fit_shoulders() {
   const double drop = options_.shoulder_drop_ratio * body_.stature;
   const double half = body_.shoulder_half_width;
   used_.assign(comps_.count(), 0);
+  if (options_.elbow_ik && have_limb_occ_ && options_.arm_swap_margin > 0 &&
+      (hands_case_ == HandsCase::kTwoDistinct || hands_case_ == HandsCase::kTwoColliding)) {
+    // Which hand hangs from which shoulder, by the hull: the limb voxels
+    // along the best elbow circle of each assignment. A swap wins only by a
+    // clear margin (arms against the torso score alike either way).
+    const Vec3 pl = cur_.b + cur_.t2d * drop - cur_.l2r * half;
+    const Vec3 pr = cur_.b + cur_.t2d * drop + cur_.l2r * half;
+    Vec3& hl = J(cur_.j, Joint::kHandL);
+    Vec3& hr = J(cur_.j, Joint::kHandR);
+    const Vec3& el = J(cur_.j, Joint::kElbowL);
+    const Vec3& er = J(cur_.j, Joint::kElbowR);
+    int kl = 0, kr = 0, sl = 0, sr = 0;
+    elbow_on_circle(pl, hl, el, -cur_.l2r, &kl);
+    elbow_on_circle(pr, hr, er, cur_.l2r, &kr);
+    elbow_on_circle(pl, hr, er, -cur_.l2r, &sl);
+    elbow_on_circle(pr, hl, el, cur_.l2r, &sr);
+    if (sl + sr >= kl + kr + options_.arm_swap_margin) {
+      std::swap(hl, hr);
+      std::swap(J(cur_.j, Joint::kElbowL), J(cur_.j, Joint::kElbowR));
+      arm_swapped_ = true;
+    }
+  }
   for (int side = 0; side < 2; ++side) {
     const bool right = side == 1;
     Vec3 e = J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL);
@@ -1173,7 +1213,9 @@ bool Tracker::estimate(bool init, PoseResult& out) {
   if (!fit_head(init, out)) return false;
   if (!fit_torso(init, out)) return false;
   if (!fit_hands(init, out)) return false;
+  arm_swapped_ = false;
   fit_shoulders();
+  out.arm_swap = arm_swapped_;
   if (init) {
     // Legs initialisation writes coarse guesses into prev_.
     prev_.j = cur_.j;

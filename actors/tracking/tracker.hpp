@@ -71,6 +71,10 @@ struct TrackerOptions {
   // (the side of a bent elbow); weight against the distance to the guess,
   // both in circle radii. 0 = the guess alone.
   double elbow_outward_weight = 1.0;
+  // Hands' sides checked by the arms: the hands swap when the two elbow
+  // circles of the swapped assignment hold this many more limb-voxel samples
+  // (of 12 per arm) than the kept one. 0 = off.
+  int arm_swap_margin = 6;
 
   // Hips: the paper's thigh extremum pulled towards the hip joint on the
   // pelvis frame (CMU proportions) by this weight.
@@ -192,6 +196,7 @@ struct PoseResult {
   int torso_iterations = 0;
   int active_voxels = 0;
   bool legs_split = false;  // the legs came from their two components below the crotch
+  bool arm_swap = false;    // the hands' sides were swapped by the arms' hull evidence
   int facing_fix = 0;  // D_b2f turned too far: 1 = sign turned back, 2 = previous kept
   const char* reason = "";  // why the frame is init / lost (static string)
   Anthropometry body{};
@@ -237,9 +242,12 @@ class Tracker {
                                  const Eigen::Vector3d& axis, const Eigen::Vector3d& ref) const;
   bool fit_hands(bool init, PoseResult& out);
   void fit_shoulders();
+  // score_out: the best candidate's arm_score (limb voxels hit).
   Eigen::Vector3d elbow_on_circle(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& hand,
-                                  const Eigen::Vector3d& guess,
-                                  const Eigen::Vector3d& lateral) const;
+                                  const Eigen::Vector3d& guess, const Eigen::Vector3d& lateral,
+                                  int* score_out = nullptr) const;
+  [[nodiscard]] int arm_score(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& elbow,
+                              const Eigen::Vector3d& hand) const;
   [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;
   void carry(Joint k, bool seen);
   bool fit_legs(bool init, PoseResult& out);
@@ -282,7 +290,9 @@ class Tracker {
   std::vector<Point3f> new_face_all_;  // this frame's face skin voxels
   double stature_now_ = 0;             // this frame's L_stat (m)
   std::size_t min_skin_voxels_ = 4;    // min_skin_component / min_skin_area on this grid
-  int face_comp_ = -1;                 // the face's index in comps_ while hands are found
+  int face_comp_ = -1;                       // the face's index in comps_ while hands are found
+  HandsCase hands_case_ = HandsCase::kNone;  // this frame's, for fit_shoulders
+  bool arm_swapped_ = false;
   std::array<double, kBones.size()> bone_ref_{};
   OneEuroFilter filter_;
 
