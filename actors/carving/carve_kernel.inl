@@ -743,6 +743,16 @@ class Traversal {
   // than Q - E (the error grows at most linearly in |q|, with slope < E), so
   // carving it is right as long as E < 1; the path requires E < 1e-2.
   int camera_rows_f32(int c, int x0, int y0, int z0, int rows_y, int rows_z, std::uint32_t* alive) {
+    // Whole leaves (the common case) with the row counts as constants.
+    return rows_y == kLeaf && rows_z == kLeaf
+               ? camera_rows_f32_rows<true>(c, x0, y0, z0, kLeaf, kLeaf, alive)
+               : camera_rows_f32_rows<false>(c, x0, y0, z0, rows_y, rows_z, alive);
+  }
+
+  template <bool kWhole>
+  int camera_rows_f32_rows(int c, int x0, int y0, int z0, int rows_y_any, int rows_z_any,
+                           std::uint32_t* alive) {
+    const int rows_y = kWhole ? kLeaf : rows_y_any, rows_z = kWhole ? kLeaf : rows_z_any;
     const CamParams& p = f_.params[static_cast<std::size_t>(c)];
     const MaskTileView& t = f_.tiles[static_cast<std::size_t>(c)];
     double o[3];
