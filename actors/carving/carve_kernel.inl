@@ -680,6 +680,18 @@ class Traversal {
   }
 
   void fill(int x0, int y0, int z0, int x1, int y1, int z1) {
+    const int n = x1 - x0;
+    if (!f_.atomic_words && f_.nx % 64 == 0 && (x0 & 63) + n <= 64) {
+      // Every row's run lies in one word, at the same shift: one OR per row.
+      const std::uint64_t bits = (n == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << n) - 1)
+                                 << (x0 & 63);
+      const auto row_words = static_cast<std::size_t>(f_.nx / 64);
+      for (int z = z0; z < z1; ++z) {
+        std::uint64_t* w = f_.words + index(x0, y0, z) / 64;
+        for (int y = y0; y < y1; ++y, w += row_words) *w |= bits;
+      }
+      return;
+    }
     for (int z = z0; z < z1; ++z) {
       for (int y = y0; y < y1; ++y) {
         // Rows wider than 64 voxels are split into 64-voxel runs.
@@ -710,6 +722,18 @@ class Traversal {
       if (!any) return;
     }
     const int rows_z = z1 - z0;
+    if (!f_.atomic_words && f_.nx % 64 == 0) {
+      // A leaf's rows (x0 a multiple of 4) never straddle a word.
+      const unsigned shift = static_cast<unsigned>(x0 & 63);
+      const auto row_words = static_cast<std::size_t>(f_.nx / 64);
+      for (int k = 0, r = 0; k < rows_z; ++k) {
+        std::uint64_t* w = f_.words + index(x0, y0, z0 + k) / 64;
+        for (int j = 0; j < rows_y; ++j, ++r, w += row_words) {
+          *w |= static_cast<std::uint64_t>(alive[r]) << shift;
+        }
+      }
+      return;
+    }
     for (int k = 0, r = 0; k < rows_z; ++k) {
       std::uint32_t first = index(x0, y0, z0 + k);
       for (int j = 0; j < rows_y; ++j, ++r, first += static_cast<std::uint32_t>(f_.nx)) {
