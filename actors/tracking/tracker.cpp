@@ -147,6 +147,27 @@ void Tracker::set_body(double stature) {
   body_.calf = o.calf_ratio * stature;
   body_.reach = o.reach_ratio * stature;
   body_.shoulder_half_width = o.shoulder_half_width_ratio * stature;
+  body_.hand_to_elbow = o.hand_to_elbow_ratio > 0 ? o.hand_to_elbow_ratio * stature : body_.forearm;
+  if (o.measure_arms && arm_frames_ >= 10) {
+    // The upper arm and forearm lengths whose elbow circles held the most
+    // limb voxels over the refine frames; ties (straight arms say nothing
+    // about the split) go to the lengths nearest the fixed ratios.
+    int best = -1;
+    double best_d = 0;
+    for (std::size_t i = 0; i < arm_totals_.size(); ++i) {
+      const double du = kArmUpper[i / kArmLower.size()] - o.arm_ratio;
+      const double dl = kArmLower[i % kArmLower.size()] - o.hand_to_elbow_ratio;
+      const double dd = du * du + dl * dl;
+      if (best < 0 || arm_totals_[i] > arm_totals_[static_cast<std::size_t>(best)] ||
+          (arm_totals_[i] == arm_totals_[static_cast<std::size_t>(best)] && dd < best_d)) {
+        best = static_cast<int>(i);
+        best_d = dd;
+      }
+    }
+    const auto b = static_cast<std::size_t>(best);
+    body_.arm = kArmUpper[b / kArmLower.size()] * stature;
+    body_.hand_to_elbow = kArmLower[b % kArmLower.size()] * stature;
+  }
   if (o.measure_shoulders && !shoulder_widths_.empty()) {
     // A low quantile: the hull only grows a side (an arm held out, a hand on
     // the hip), so the narrowest frames are the nearest to the shoulders.
@@ -400,8 +421,7 @@ void Tracker::forearm_set(const Vec3& hand, std::vector<std::uint32_t>& out) {
 }
 
 Eigen::Vector3d Tracker::elbow_from(std::span<const std::uint32_t> farm, const Vec3& hand) const {
-  const double len = options_.hand_to_elbow_ratio > 0 ? options_.hand_to_elbow_ratio * body_.stature
-                                                      : body_.forearm;
+  const double len = body_.hand_to_elbow;
   if (farm.size() < 3) return hand - Vec3::UnitZ() * len;
   const Inertia in = inertia_of(farm);
   Vec3 axis = in.principal();
@@ -657,9 +677,7 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
 
   // How far (m) a hand lies beyond the reach of the shoulder of one side,
   // the shoulder taken at its anthropometric place on this frame's torso.
-  const double reach =
-      body_.arm + (options_.hand_to_elbow_ratio > 0 ? options_.hand_to_elbow_ratio * body_.stature
-                                                    : body_.forearm);
+  const double reach = body_.arm + body_.hand_to_elbow;
   auto beyond_reach = [&](const Vec3& h, bool right) {
     const double half = body_.shoulder_half_width;
     const Vec3 s = cur_.b + cur_.t2d * options_.shoulder_drop_ratio * body_.stature +
@@ -821,12 +839,12 @@ int Tracker::arm_score(const Vec3& shoulder, const Vec3& elbow, const Vec3& hand
 }
 
 Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand, const Vec3& guess,
-                                         const Vec3& lateral, int* score_out) const {
+                                         const Vec3& lateral, int* score_out, double upper,
+                                         double lower) const {
   // The elbow lies on the circle where the sphere of radius L_arm about the
   // shoulder meets the sphere of the forearm length about the hand.
-  const double la = body_.arm;
-  const double lf = options_.hand_to_elbow_ratio > 0 ? options_.hand_to_elbow_ratio * body_.stature
-                                                     : body_.forearm;
+  const double la = upper > 0 ? upper : body_.arm;
+  const double lf = lower > 0 ? lower : body_.hand_to_elbow;
   const double d = (hand - shoulder).norm();
   const Vec3 u = unit_or(hand - shoulder, -Vec3::UnitZ());
   if (d >= la + lf || d <= std::abs(la - lf)) {
@@ -912,6 +930,24 @@ void Tracker::fit_shoulders() {
       std::swap(J(cur_.j, Joint::kElbowL), J(cur_.j, Joint::kElbowR));
       arm_swapped_ = true;
     }
+  }
+  if (options_.measure_arms && options_.elbow_ik && have_limb_occ_ && measuring_ &&
+      hands_case_ == HandsCase::kTwoDistinct) {
+    // Score each candidate pair of arm lengths on this frame's arms.
+    const double h = body_.stature;
+    for (int side = 0; side < 2; ++side) {
+      const bool right = side == 1;
+      const Vec3 prior = cur_.b + cur_.t2d * drop + cur_.l2r * (right ? half : -half);
+      const Vec3& hand = J(cur_.j, right ? Joint::kHandR : Joint::kHandL);
+      const Vec3& guess = J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL);
+      for (std::size_t i = 0; i < arm_totals_.size(); ++i) {
+        int sc = 0;
+        elbow_on_circle(prior, hand, guess, right ? cur_.l2r : Vec3(-cur_.l2r), &sc,
+                        kArmUpper[i / kArmLower.size()] * h, kArmLower[i % kArmLower.size()] * h);
+        arm_totals_[i] += sc;
+      }
+    }
+    ++arm_frames_;
   }
   for (int side = 0; side < 2; ++side) {
     const bool right = side == 1;
@@ -1250,6 +1286,8 @@ PoseResult Tracker::update(const TrackerInput& in) {
       ok = false;
     } else {
       shoulder_widths_.clear();
+      arm_totals_.fill(0);
+      arm_frames_ = 0;
       crotch_drops_.clear();
       knees_local_.clear();
       set_body(stature_now_);

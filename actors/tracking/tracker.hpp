@@ -75,6 +75,11 @@ struct TrackerOptions {
   // circles of the swapped assignment hold this many more limb-voxel samples
   // (of 12 per arm) than the kept one. 0 = off.
   int arm_swap_margin = 6;
+  // Measure the upper arm (elbow to shoulder) and hand-to-elbow lengths over
+  // the refine frames: of candidate pairs (arm 0.15-0.23, forearm 0.12-0.22
+  // of L_stat), the one whose elbow circles hold the most limb voxels on
+  // frames with two distinct hands. Off: arm_ratio and hand_to_elbow_ratio.
+  bool measure_arms = true;
 
   // Hips: the paper's thigh extremum pulled towards the hip joint on the
   // pelvis frame (CMU proportions) by this weight.
@@ -179,6 +184,7 @@ struct Anthropometry {
   double calf = 0;
   double reach = 0;
   double shoulder_half_width = 0;  // shoulder joint to the torso axis, along D_l2r
+  double hand_to_elbow = 0;        // hand centre to elbow
   double pelvis_drop = 0;          // B to the pelvis along D_t2d
   double hip_drop = 0;             // B to the hips' prior along D_t2d
   double crotch_drop = 0;          // B to the crotch along D_t2d (0 = not measured)
@@ -245,7 +251,8 @@ class Tracker {
   // score_out: the best candidate's arm_score (limb voxels hit).
   Eigen::Vector3d elbow_on_circle(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& hand,
                                   const Eigen::Vector3d& guess, const Eigen::Vector3d& lateral,
-                                  int* score_out = nullptr) const;
+                                  int* score_out = nullptr, double upper = 0,
+                                  double lower = 0) const;
   [[nodiscard]] int arm_score(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& elbow,
                               const Eigen::Vector3d& hand) const;
   [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;
@@ -277,6 +284,10 @@ class Tracker {
   double stature_sum_ = 0;
   std::vector<double> shoulder_widths_;  // shoulder_extent() over the refine frames
   std::vector<double> tmp_widths_;
+  static constexpr std::array<double, 5> kArmUpper{0.15, 0.17, 0.19, 0.21, 0.23};
+  static constexpr std::array<double, 6> kArmLower{0.12, 0.14, 0.16, 0.18, 0.20, 0.22};
+  std::array<long, kArmUpper.size() * kArmLower.size()> arm_totals_{};
+  int arm_frames_ = 0;
   std::vector<double> crotch_drops_;  // crotch_extent() over the refine frames
   // Knees in the torso frame (along D_t2d from B, outwards, forwards) over
   // the refine frames, for the thigh length from the hips' prior.

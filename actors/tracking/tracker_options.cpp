@@ -45,6 +45,7 @@ constexpr Named kFields[] = {
     {"elbow_candidates", &TrackerOptions::elbow_candidates},
     {"elbow_outward_weight", &TrackerOptions::elbow_outward_weight},
     {"arm_swap_margin", &TrackerOptions::arm_swap_margin},
+    {"measure_arms", &TrackerOptions::measure_arms},
     {"hip_prior_weight", &TrackerOptions::hip_prior_weight},
     {"hip_drop_ratio", &TrackerOptions::hip_drop_ratio},
     {"hip_half_width_ratio", &TrackerOptions::hip_half_width_ratio},
