@@ -164,7 +164,21 @@ void Tracker::set_body(double stature) {
         best_d = dd;
       }
     }
-    const auto b = static_cast<std::size_t>(best);
+    // The fixed ratios' own pair (the nearest candidate) keeps its place
+    // unless another holds at least one more sample per frame on average:
+    // hull voxels around a straight arm fit a slightly longer pair as well.
+    std::size_t fixed = 0;
+    double fixed_d = std::numeric_limits<double>::max();
+    for (std::size_t i = 0; i < arm_totals_.size(); ++i) {
+      const double du = kArmUpper[i / kArmLower.size()] - o.arm_ratio;
+      const double dl = kArmLower[i % kArmLower.size()] - o.hand_to_elbow_ratio;
+      if (du * du + dl * dl < fixed_d) {
+        fixed_d = du * du + dl * dl;
+        fixed = i;
+      }
+    }
+    auto b = static_cast<std::size_t>(best);
+    if (arm_totals_[b] < arm_totals_[fixed] + arm_frames_) b = fixed;
     body_.arm = kArmUpper[b / kArmLower.size()] * stature;
     body_.hand_to_elbow = kArmLower[b % kArmLower.size()] * stature;
   }
