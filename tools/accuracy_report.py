@@ -85,7 +85,9 @@ def main():
                 f"rendered by `hullcap studio` ({a.seconds:g} s at 30 fps incl. 1 s warm-up, or the whole clip if shorter, 4 cameras, "
                 "640x480, JPEG q95), replayed by `hullcap run --take`, scored by `hullcap eval`. "
                 "MPJPE over frames with an estimate; PCK over all frames (a frame without an "
-                "estimate is a miss); lost = frames whose state is not `tracking`.\n\n")
+                "estimate is a miss); lost = frames whose state is not `tracking`. Where the "
+                "paper's heuristics fail on these clips and what was changed: "
+                "[actors/tracking/README.md](../actors/tracking/README.md) (\"Third round\").\n\n")
         f.write("## Per clip\n\n| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s | fps |\n")
         f.write("|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
