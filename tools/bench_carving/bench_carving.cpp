@@ -153,8 +153,11 @@ void print_side_by_side(int n, int width, int height) {
   Open3dCarver peer(s.rig, s.masks, o.grid);
   std::size_t kept = 0;
   const double r_o3d = rate(0.1, [&] { kept = peer.carve(); });
-  std::printf(", open3d %.3f/s (cpu/open3d %.0fx; open3d kept %zu voxels, cpu %lld)", r_o3d,
-              r_cpu / r_o3d, kept, static_cast<long long>(a.count()));
+  const Eigen::Vector3d v = o.grid.voxel_size();
+  std::printf(
+      ", open3d %.3f/s (cpu/open3d %.0fx; open3d kept %zu voxels = %.1f l, cpu %lld = %.1f l)",
+      r_o3d, r_cpu / r_o3d, kept, 1e3 * static_cast<double>(kept) * peer.voxel_volume(),
+      static_cast<long long>(a.count()), 1e3 * static_cast<double>(a.count()) * v.prod());
 #endif
   std::printf("\n");
 }

@@ -33,9 +33,10 @@ Open3dCarver::~Open3dCarver() = default;
 std::size_t Open3dCarver::carve() {
   const GridSpec& g = impl_->grid;
   const Eigen::Vector3d size = g.max - g.min;
-  auto voxels =
-      open3d::geometry::VoxelGrid::CreateDense(0.5 * (g.min + g.max), Eigen::Vector3d(1, 1, 1),
-                                               g.voxel_size().x(), size.x(), size.y(), size.z());
+  // CreateDense's `origin` is the grid's min corner (its doc says centre; 0.16's code
+  // puts voxel (0, 0, 0) at origin..origin + voxel_size).
+  auto voxels = open3d::geometry::VoxelGrid::CreateDense(
+      g.min, Eigen::Vector3d(1, 1, 1), g.voxel_size().x(), size.x(), size.y(), size.z());
   for (std::size_t i = 0; i < impl_->cameras.size(); ++i) {
     const cv::Mat& m = impl_->masks[i];
     open3d::geometry::Image image;
@@ -48,6 +49,11 @@ std::size_t Open3dCarver::carve() {
     voxels->CarveSilhouette(image, impl_->cameras[i], false);
   }
   return voxels->voxels_.size();
+}
+
+double Open3dCarver::voxel_volume() const {
+  const double v = impl_->grid.voxel_size().x();
+  return v * v * v;
 }
 
 }  // namespace hullcap

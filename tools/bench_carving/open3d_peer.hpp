@@ -22,6 +22,8 @@ class Open3dCarver {
   ~Open3dCarver();
   // One reconstruction, float32 mask conversion included; returns voxels kept.
   std::size_t carve();
+  // Cubic metres per Open3D voxel (its grid differs from ours: compare volumes).
+  [[nodiscard]] double voxel_volume() const;
 
  private:
   struct Impl;
