@@ -923,6 +923,9 @@ void Tracker::fit_shoulders() {
   const double drop = options_.shoulder_drop_ratio * body_.stature;
   const double half = body_.shoulder_half_width;
   used_.assign(comps_.count(), 0);
+  // The elbows on their circles, when the side check below has found them.
+  std::array<Vec3, 2> circle_elbow{};
+  bool have_circle_elbows = false;
   if (options_.elbow_ik && have_limb_occ_ && options_.arm_swap_margin > 0 &&
       (hands_case_ == HandsCase::kTwoDistinct || hands_case_ == HandsCase::kTwoColliding)) {
     // Which hand hangs from which shoulder, by the hull: the limb voxels
@@ -935,15 +938,17 @@ void Tracker::fit_shoulders() {
     const Vec3& el = J(cur_.j, Joint::kElbowL);
     const Vec3& er = J(cur_.j, Joint::kElbowR);
     int kl = 0, kr = 0, sl = 0, sr = 0;
-    elbow_on_circle(pl, hl, el, -cur_.l2r, &kl);
-    elbow_on_circle(pr, hr, er, cur_.l2r, &kr);
-    elbow_on_circle(pl, hr, er, -cur_.l2r, &sl);
-    elbow_on_circle(pr, hl, el, cur_.l2r, &sr);
-    if (sl + sr >= kl + kr + options_.arm_swap_margin) {
+    const Vec3 ekl = elbow_on_circle(pl, hl, el, -cur_.l2r, &kl);
+    const Vec3 ekr = elbow_on_circle(pr, hr, er, cur_.l2r, &kr);
+    const Vec3 esl = elbow_on_circle(pl, hr, er, -cur_.l2r, &sl);
+    const Vec3 esr = elbow_on_circle(pr, hl, el, cur_.l2r, &sr);
+    arm_swapped_ = sl + sr >= kl + kr + options_.arm_swap_margin;
+    if (arm_swapped_) {
       std::swap(hl, hr);
       std::swap(J(cur_.j, Joint::kElbowL), J(cur_.j, Joint::kElbowR));
-      arm_swapped_ = true;
     }
+    circle_elbow = arm_swapped_ ? std::array<Vec3, 2>{esl, esr} : std::array<Vec3, 2>{ekl, ekr};
+    have_circle_elbows = true;
   }
   if (options_.measure_arms && options_.elbow_ik && have_limb_occ_ && measuring_ &&
       hands_case_ == HandsCase::kTwoDistinct) {
@@ -972,7 +977,8 @@ void Tracker::fit_shoulders() {
       // The elbow on the circle of the two arm lengths about the shoulder
       // prior and the hand, where the hull has the arm.
       const Vec3 h = J(cur_.j, right ? Joint::kHandR : Joint::kHandL);
-      e = elbow_on_circle(prior, h, e, right ? cur_.l2r : Vec3(-cur_.l2r));
+      e = have_circle_elbows ? circle_elbow[static_cast<std::size_t>(side)]
+                             : elbow_on_circle(prior, h, e, right ? cur_.l2r : Vec3(-cur_.l2r));
       J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL) = e;
     }
     Vec3 target = prior;
@@ -1034,34 +1040,12 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     // of the thigh it hangs from.
     int side_of_foot[2] = {0, 0};  // +1 right, -1 left, 0 unknown
     if (const double cu = crotch_extent(); cu > 0) {
-      const float cuf = static_cast<float>(cu);
-      const Point3f bf = cur_.b.cast<float>();
-      const Point3f df = cur_.t2d.cast<float>();
-      set_c_.clear();
-      tmp_ids_.clear();
-      for (std::size_t k = 0; k < pts_.size(); ++k) {
-        if (active_[k] != 0 && (pts_[k] - bf).dot(df) > cuf) {
-          set_c_.push_back(static_cast<std::uint32_t>(k));
-          tmp_ids_.push_back(ids_[k]);
-        }
-      }
-      Components& legs = hand_comps_;  // free until the next frame's hands
-      labeler_.label(grid_, tmp_ids_, legs, static_cast<std::size_t>(options_.min_component));
-      const auto band = static_cast<float>(cu + 0.1 * body_.stature);
+      const Components& legs = label_below(cu);
       for (std::size_t c = 0; c < legs.count(); ++c) {
-        // The upper thigh: the component's voxels within the band below the crotch.
-        Vec3 s = Vec3::Zero();
-        int n = 0;
-        bool has_foot[2] = {false, false};
         const auto comp = legs.component(c);
-        for (std::uint32_t m : comp) {
-          const Point3f& q = pts_[set_c_[m]];
-          if ((q - bf).dot(df) < band) {
-            s += q.cast<double>();
-            ++n;
-          }
-        }
-        if (n < options_.min_component) continue;
+        double lat = 0;
+        if (!upper_thigh_lateral(comp, cu, lat)) continue;
+        bool has_foot[2] = {false, false};
         // Which foot components it holds (a foot voxel is a leg voxel too).
         for (int f = 0; f < 2; ++f) {
           const auto fm = comps_.component(static_cast<std::size_t>(f));
@@ -1070,7 +1054,6 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
                                   [&](std::uint32_t m) { return set_c_[m] == probe; });
         }
         if (has_foot[0] == has_foot[1]) continue;  // both feet or none: no side from it
-        const double lat = (s / n - cur_.b).dot(cur_.l2r);
         side_of_foot[has_foot[0] ? 0 : 1] = lat > 0 ? 1 : -1;
       }
     }
@@ -1199,8 +1182,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   return true;
 }
 
-bool Tracker::split_legs_below_crotch() {
-  const double cut = body_.crotch_drop + grid_.voxel_size().z();
+const Components& Tracker::label_below(double cut) {
   const Point3f bf = cur_.b.cast<float>();
   const Point3f df = cur_.t2d.cast<float>();
   const auto cutf = static_cast<float>(cut);
@@ -1212,10 +1194,36 @@ bool Tracker::split_legs_below_crotch() {
       tmp_ids_.push_back(ids_[k]);
     }
   }
-  if (set_c_.empty()) return false;
-  Components& legs = hand_comps_;  // the hands are done with it this frame
-  labeler_.label(grid_, tmp_ids_, legs, static_cast<std::size_t>(options_.min_component));
-  if (legs.count() < 2) return false;
+  // hand_comps_ is free: the hands are done with it this frame.
+  labeler_.label(grid_, tmp_ids_, hand_comps_, static_cast<std::size_t>(options_.min_component));
+  return hand_comps_;
+}
+
+bool Tracker::upper_thigh_lateral(std::span<const std::uint32_t> comp, double cut,
+                                  double& lat) const {
+  // The upper thigh: the component's voxels within a tenth of L_stat below the cut.
+  const Point3f bf = cur_.b.cast<float>();
+  const Point3f df = cur_.t2d.cast<float>();
+  const Point3f lf = cur_.l2r.cast<float>();
+  const auto band = static_cast<float>(cut + 0.1 * body_.stature);
+  double sum = 0;
+  int n = 0;
+  for (std::uint32_t m : comp) {
+    const Point3f q = pts_[set_c_[m]] - bf;
+    if (q.dot(df) < band) {
+      sum += q.dot(lf);
+      ++n;
+    }
+  }
+  if (n < options_.min_component) return false;
+  lat = sum / n;
+  return true;
+}
+
+bool Tracker::split_legs_below_crotch() {
+  const double cut = body_.crotch_drop + grid_.voxel_size().z();
+  const Components& legs = label_below(cut);
+  if (set_c_.empty() || legs.count() < 2) return false;
   // The two largest components, each at least a tenth of the voxels below the cut.
   std::size_t a = 0, b = 1;
   if (legs.size(b) > legs.size(a)) std::swap(a, b);
@@ -1228,22 +1236,10 @@ bool Tracker::split_legs_below_crotch() {
     }
   }
   if (legs.size(b) * 10 < set_c_.size()) return false;
-  // Sides from the upper thighs (within a tenth of L_stat below the cut).
-  const auto band = static_cast<float>(cut + 0.1 * body_.stature);
-  const Point3f lf = cur_.l2r.cast<float>();
+  // Sides from the upper thighs.
   double lat[2] = {0, 0};
   for (int i = 0; i < 2; ++i) {
-    double sum = 0;
-    int n = 0;
-    for (std::uint32_t m : legs.component(i == 0 ? a : b)) {
-      const Point3f q = pts_[set_c_[m]] - bf;
-      if (q.dot(df) < band) {
-        sum += q.dot(lf);
-        ++n;
-      }
-    }
-    if (n < options_.min_component) return false;
-    lat[i] = sum / n;
+    if (!upper_thigh_lateral(legs.component(i == 0 ? a : b), cut, lat[i])) return false;
   }
   // Either side of the midline, and clearly apart.
   if (lat[0] * lat[1] >= 0 || std::abs(lat[0] - lat[1]) < 0.04) return false;

@@ -259,6 +259,12 @@ class Tracker {
   void carry(Joint k, bool seen);
   bool fit_legs(bool init, PoseResult& out);
   bool split_legs_below_crotch();
+  // Active voxels farther than cut from B along D_t2d (positions in set_c_),
+  // labelled into components (hand_comps_, returned).
+  const Components& label_below(double cut);
+  // Mean lateral offset (along D_l2r from B) of a label_below component's
+  // voxels within a tenth of L_stat below the cut; false if too few.
+  bool upper_thigh_lateral(std::span<const std::uint32_t> comp, double cut, double& lat) const;
   bool bones_plausible() const;
   void set_body(double stature);
   [[nodiscard]] double shoulder_extent() const;

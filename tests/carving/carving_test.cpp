@@ -239,20 +239,23 @@ TEST(CpuCarver, CostFollowsTheSurfaceNotTheVolume) {
   EXPECT_LT(s.exact_tests, s.leaf_tests / 100 + 10);
 }
 
-// Every kernel (portable, AVX2 where the CPU has it), on one thread and on
-// the TBB arena, against gold on random rigs with distortion and skew.
-TEST(CpuCarver, EveryKernelAndThreadingMatchesGold) {
+// Ten random boxes and rigs from seed: every kernel (portable, AVX2 where
+// the CPU has it), on one thread and on the TBB arena, against gold. Some
+// grids are a multiple of 64 wide (words owned by one work item), most not.
+void expect_random_rigs_match_gold(unsigned seed, bool undistorted) {
   std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
   if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
-  std::mt19937 rng(99);
+  std::mt19937 rng(seed);
   std::uniform_int_distribution<int> dim(5, 70);
   std::uniform_int_distribution<int> cams(1, 5);
   for (int trial = 0; trial < 10; ++trial) {
     SCOPED_TRACE("trial " + std::to_string(trial));
-    // Some grids a multiple of 64 wide (words owned by one work item), most not.
     const int nx = trial % 3 == 0 ? 64 : dim(rng);
     const GridSpec grid = GridSpec::box({-0.3, -0.5, 0.1}, {0.4, 0.2, 0.9}, nx, dim(rng), dim(rng));
-    const Rig rig = testing::random_rig(grid, rng, cams(rng));
+    Rig rig = testing::random_rig(grid, rng, cams(rng));
+    if (undistorted) {
+      for (Camera& cam : rig.cameras) cam.dist = {0, 0, 0, 0, 0};
+    }
     const auto masks = testing::random_masks(rig, rng);
     CarveOptions o;
     o.grid = grid;
@@ -269,6 +272,9 @@ TEST(CpuCarver, EveryKernelAndThreadingMatchesGold) {
     }
   }
 }
+
+// Random rigs with distortion and skew.
+TEST(CpuCarver, EveryKernelAndThreadingMatchesGold) { expect_random_rigs_match_gold(99, false); }
 
 // Voxel centres that project exactly onto pixel-rounding boundaries (u + 0.5
 // an integer) in a camera looking straight down the z axis: the fast
@@ -306,36 +312,8 @@ TEST(CpuCarver, CentresOnRoundingBoundariesFallBackToGoldArithmetic) {
 
 // The AVX2 kernel's float32 leaf path runs for undistorted cameras: random
 // rigs without distortion (cameras far off, and close enough to the box that
-// the float bound is too loose and the double path takes over), every
-// kernel and threading, against gold.
-TEST(CpuCarver, UndistortedRigsMatchGold) {
-  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
-  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
-  std::mt19937 rng(123);
-  std::uniform_int_distribution<int> dim(5, 70);
-  std::uniform_int_distribution<int> cams(1, 5);
-  for (int trial = 0; trial < 10; ++trial) {
-    SCOPED_TRACE("trial " + std::to_string(trial));
-    const int nx = trial % 3 == 0 ? 64 : dim(rng);
-    const GridSpec grid = GridSpec::box({-0.3, -0.5, 0.1}, {0.4, 0.2, 0.9}, nx, dim(rng), dim(rng));
-    Rig rig = testing::random_rig(grid, rng, cams(rng));
-    for (Camera& cam : rig.cameras) cam.dist = {0, 0, 0, 0, 0};
-    const auto masks = testing::random_masks(rig, rng);
-    CarveOptions o;
-    o.grid = grid;
-    Occupancy want;
-    GoldCarver(o).carve(rig, masks, want);
-    for (const CpuKernel k : kernels) {
-      for (const int threads : {0, 1, 2}) {
-        o.threads = threads;
-        CpuCarver carver(o, k);
-        Occupancy got;
-        carver.carve(rig, masks, got);
-        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
-      }
-    }
-  }
-}
+// the float bound is too loose and the double path takes over).
+TEST(CpuCarver, UndistortedRigsMatchGold) { expect_random_rigs_match_gold(123, true); }
 
 // Centres projecting a small distance d from a rounding boundary (the
 // camera of the test above with the principal point moved by d, and scaled
