@@ -1051,7 +1051,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
           const auto fm = comps_.component(static_cast<std::size_t>(f));
           const std::uint32_t probe = set_a_[fm[fm.size() / 2]];
           has_foot[f] = std::any_of(comp.begin(), comp.end(),
-                                  [&](std::uint32_t m) { return set_c_[m] == probe; });
+                                    [&](std::uint32_t m) { return set_c_[m] == probe; });
         }
         if (has_foot[0] == has_foot[1]) continue;  // both feet or none: no side from it
         side_of_foot[has_foot[0] ? 0 : 1] = lat > 0 ? 1 : -1;
@@ -1163,8 +1163,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     // cylinder (hips wider than R_torso); the pelvis frame gives a steadier
     // hip target, blended in by hip_prior_weight (see README).
     const double hs = right ? options_.hip_half_width_ratio : -options_.hip_half_width_ratio;
-    const Vec3 prior =
-        cur_.b + cur_.t2d * body_.hip_drop + cur_.l2r * hs * body_.stature;
+    const Vec3 prior = cur_.b + cur_.t2d * body_.hip_drop + cur_.l2r * hs * body_.stature;
     if (measuring_) {
       const Vec3 q = knee - cur_.b;
       knees_local_.emplace_back(q.dot(cur_.t2d), (right ? 1 : -1) * q.dot(cur_.l2r),

@@ -139,7 +139,7 @@ struct TrackerOptions {
   double leg_max_distance = 0.3;  // m: voxels farther from every leg segment are not legs
 
   // Loss of track and re-initialisation.
-  int min_voxels = 200;          // fewer carved voxels: nobody there (state lost / init)
+  int min_voxels = 200;  // fewer carved voxels: nobody there (state lost / init)
   // m^2: more hull on the box's side and top faces (voxel faces) is a person
   // leaving it; a hand or a foot reaching out of the box is not
   // (0.07 m^2 = about 290 voxels at 128^3 of the default volume, 72 at 64^3).
@@ -203,7 +203,7 @@ struct PoseResult {
   int active_voxels = 0;
   bool legs_split = false;  // the legs came from their two components below the crotch
   bool arm_swap = false;    // the hands' sides were swapped by the arms' hull evidence
-  int facing_fix = 0;  // D_b2f turned too far: 1 = sign turned back, 2 = previous kept
+  int facing_fix = 0;       // D_b2f turned too far: 1 = sign turned back, 2 = previous kept
   const char* reason = "";  // why the frame is init / lost (static string)
   Anthropometry body{};
   Eigen::Vector3d back_to_front = Eigen::Vector3d::Zero();  // D_b2f
@@ -304,9 +304,9 @@ class Tracker {
   Joints15 last_good_{};  // joints of the last tracked frame
   Face face_{};
   Face new_face_{};
-  std::vector<Point3f> new_face_all_;  // this frame's face skin voxels
-  double stature_now_ = 0;             // this frame's L_stat (m)
-  std::size_t min_skin_voxels_ = 4;    // min_skin_component / min_skin_area on this grid
+  std::vector<Point3f> new_face_all_;        // this frame's face skin voxels
+  double stature_now_ = 0;                   // this frame's L_stat (m)
+  std::size_t min_skin_voxels_ = 4;          // min_skin_component / min_skin_area on this grid
   int face_comp_ = -1;                       // the face's index in comps_ while hands are found
   HandsCase hands_case_ = HandsCase::kNone;  // this frame's, for fit_shoulders
   bool arm_swapped_ = false;

@@ -111,7 +111,8 @@ void set_tracker_option(TrackerOptions& options, std::string_view assignment) {
           options.*member = v != 0;
         } else {
           if (v != std::floor(v) || std::abs(v) > 1e9) {
-            throw Error(fmt::format("tracker option '{}': expected an integer, got {}", name, text));
+            throw Error(
+                fmt::format("tracker option '{}': expected an integer, got {}", name, text));
           }
           options.*member = static_cast<int>(v);
         }
