@@ -197,6 +197,8 @@ inline void pad(Interval& i) {
 
 [[gnu::always_inline]] inline Verdict footprint(const CamParams& p, const MaskTileView& tiles,
                                                 Interval u, Interval v);
+[[gnu::always_inline]] inline Verdict footprint_pixels(const MaskTileView& tiles, int x0, int y0,
+                                                       int x1, int y1, bool in_image);
 
 #if HULLCAP_CARVE_AVX2
 inline double hmin4(__m256d a, __m256d b) {
@@ -244,6 +246,87 @@ inline double hmax4(__m256d a, __m256d b) {
   pad(u);
   pad(v);
   return footprint(p, tiles, u, v);
+}
+
+// An undistorted camera's per-frame constants for classify_cube.
+struct CubeConsts {
+  // Per component (U, V, W): the offsets of a cube's 4 lower corners from its
+  // first, per voxel of side, [0, hx, hy, hx + hy], and hz for the upper 4.
+  __m256d hxy[3], hz[3];
+  __m256d lim;      // [w - 1, h - 1, w - 1, h - 1]: the last pixel
+  __m256d out_lim;  // [w - 1, h - 1, 0, 0]
+  __m256d in_lim;   // [0, 0, w - 1, h - 1]
+};
+
+inline CubeConsts cube_consts(const CamParams& p) {
+  CubeConsts k;
+  for (std::size_t i = 0; i < 3; ++i) {
+    k.hxy[i] = _mm256_set_pd(p.hom_x[i] + p.hom_y[i], p.hom_y[i], p.hom_x[i], 0.0);
+    k.hz[i] = _mm256_set1_pd(p.hom_z[i]);
+  }
+  const double w1 = p.width - 1.0, h1 = p.height - 1.0;
+  k.lim = _mm256_set_pd(h1, w1, h1, w1);
+  k.out_lim = _mm256_set_pd(0.0, 0.0, h1, w1);
+  k.in_lim = _mm256_set_pd(h1, w1, 0.0, 0.0);
+  return k;
+}
+
+// classify_pinhole() for a whole cube of voxel centres [x0, x0 + d]^3 (in
+// voxels), with the corner offsets from CubeConsts and the four min / max
+// reductions, the padding and the pixel range done in one register
+// [u.lo, v.lo, u.hi, v.hi].
+[[gnu::always_inline]] inline Verdict classify_cube(const CubeConsts& k, const CamParams& p,
+                                                    const MaskTileView& tiles, int x0, int y0,
+                                                    int z0, int d) {
+  const __m256d vd = _mm256_set1_pd(d);
+  const double fx0 = x0, fy0 = y0, fz0 = z0;
+  const auto corners = [&](std::size_t i, __m256d& lo, __m256d& hi) {
+    const double base = p.hom_origin[i] + fx0 * p.hom_x[i] + fy0 * p.hom_y[i] + fz0 * p.hom_z[i];
+    lo = _mm256_fmadd_pd(vd, k.hxy[i], _mm256_set1_pd(base));
+    hi = _mm256_fmadd_pd(vd, k.hz[i], lo);
+  };
+  __m256d u0, u1, v0, v1, w0, w1;
+  corners(2, w0, w1);
+  const __m256d min_depth = _mm256_set1_pd(kMinDepth);
+  // Depth is linear over the box: all corners in front => the whole box is.
+  if (_mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(w0, min_depth, _CMP_GT_OQ),
+                                       _mm256_cmp_pd(w1, min_depth, _CMP_GT_OQ))) != 0xF) {
+    return Verdict::kMixed;
+  }
+  corners(0, u0, u1);
+  corners(1, v0, v1);
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d inv0 = _mm256_div_pd(one, w0), inv1 = _mm256_div_pd(one, w1);
+  const __m256d pu0 = _mm256_mul_pd(u0, inv0), pu1 = _mm256_mul_pd(u1, inv1);
+  const __m256d pv0 = _mm256_mul_pd(v0, inv0), pv1 = _mm256_mul_pd(v1, inv1);
+  // A box in front of the camera projects to the convex hull of its corners.
+  const __m256d mnu = _mm256_min_pd(pu0, pu1), mxu = _mm256_max_pd(pu0, pu1);
+  const __m256d mnv = _mm256_min_pd(pv0, pv1), mxv = _mm256_max_pd(pv0, pv1);
+  // [min u01, min v01, min u23, min v23] and the same maxima (lanes 0..3).
+  const __m256d mn = _mm256_min_pd(_mm256_unpacklo_pd(mnu, mnv), _mm256_unpackhi_pd(mnu, mnv));
+  const __m256d mx = _mm256_max_pd(_mm256_unpacklo_pd(mxu, mxv), _mm256_unpackhi_pd(mxu, mxv));
+  const __m256d lo01 = _mm256_permute2f128_pd(mn, mx, 0x20);  // [mn01, mx01]
+  const __m256d hi23 = _mm256_permute2f128_pd(mn, mx, 0x31);  // [mn23, mx23]
+  __m256d b = _mm256_blend_pd(_mm256_min_pd(lo01, hi23), _mm256_max_pd(lo01, hi23), 0xC);
+  // pad(): 1e-6 + 1e-9 max(|lo|, |hi|) per axis, out from the bound.
+  const __m256d sign_bit = _mm256_set1_pd(-0.0);
+  const __m256d mag = _mm256_andnot_pd(sign_bit, b);
+  const __m256d m = _mm256_max_pd(mag, _mm256_permute2f128_pd(mag, mag, 0x01));
+  const __m256d e = _mm256_fmadd_pd(m, _mm256_set1_pd(1e-9), _mm256_set1_pd(1e-6));
+  const __m256d out_sign = _mm256_set_pd(1.0, 1.0, -1.0, -1.0);
+  b = _mm256_fmadd_pd(out_sign, e, b);
+  // Pixels floor(u.lo) .. floor(u.hi) x floor(v.lo) .. floor(v.hi).
+  const __m256d f = _mm256_floor_pd(b);
+  // [f.lo, -f.hi] beyond [last pixel, 0] (or NaN): wholly outside the image.
+  const __m256d g = _mm256_mul_pd(f, _mm256_set_pd(-1.0, -1.0, 1.0, 1.0));
+  if (_mm256_movemask_pd(_mm256_cmp_pd(g, k.out_lim, _CMP_NLE_UQ)) != 0) return Verdict::kOutside;
+  // [-f.lo, f.hi] within [0, last pixel]: wholly inside the image.
+  const __m256d h = _mm256_xor_pd(g, sign_bit);
+  const bool in_image = _mm256_movemask_pd(_mm256_cmp_pd(h, k.in_lim, _CMP_GT_OQ)) == 0;
+  const __m128i r =
+      _mm256_cvttpd_epi32(_mm256_min_pd(_mm256_max_pd(f, _mm256_setzero_pd()), k.lim));
+  return footprint_pixels(tiles, _mm_cvtsi128_si32(r), _mm_extract_epi32(r, 1),
+                          _mm_extract_epi32(r, 2), _mm_extract_epi32(r, 3), in_image);
 }
 #endif
 
@@ -361,6 +444,13 @@ inline Verdict footprint(const CamParams& p, const MaskTileView& tiles, Interval
   const int y0 = v.lo < 0.0 ? 0 : static_cast<int>(v.lo);
   const int x1 = u.hi >= p.width ? p.width - 1 : static_cast<int>(u.hi);
   const int y1 = v.hi >= p.height ? p.height - 1 : static_cast<int>(v.hi);
+  return footprint_pixels(tiles, x0, y0, x1, y1, in_image);
+}
+
+// Classifies pixels x0 .. x1 x y0 .. y1 (inside the image) against the mask;
+// in_image: the footprint before clipping to the image was inside it.
+inline Verdict footprint_pixels(const MaskTileView& tiles, int x0, int y0, int x1, int y1,
+                                bool in_image) {
   // Pixels outside the image carve, so only the part inside has to be empty.
   if (x1 - x0 < kPixelExactWidth && y1 - y0 < kPixelExactHeight) {
     bool none = false, all = false;
@@ -594,6 +684,7 @@ class Traversal {
     for (int c = 0; c < f.cameras && c < 32; ++c) {
       const CamParams& p = f.params[static_cast<std::size_t>(c)];
       if (p.distorted) continue;
+      cube_[static_cast<std::size_t>(c)] = cube_consts(p);
       double mag[3], wmin = 0;
       for (std::size_t a = 0; a < 3; ++a) {
         double hi = 0, lo = 0;
@@ -616,27 +707,31 @@ class Traversal {
     const int x1 = imin(x0 + size, f_.nx), y1 = imin(y0 + size, f_.ny), z1 = imin(z0 + size, f_.nz);
     if (x0 >= x1 || y0 >= y1 || z0 >= z1) return;
     ++counters_.nodes;
-    // The camera that carved the last node is tried first: neighbouring
-    // nodes tend to fall outside the same silhouette.
-    std::uint32_t order = active;
-    if (((active >> hint_) & 1U) != 0) {
-      const auto h = static_cast<std::size_t>(hint_);
-      const Verdict verdict =
-          classify(f_.params[h], f_.tiles[h], x0, y0, z0, x1 - 1, y1 - 1, z1 - 1);
-      if (verdict == Verdict::kOutside) return;
-      if (verdict == Verdict::kInside) active &= ~(1U << hint_);
-      order &= ~(1U << hint_);
-    }
-    for (std::uint32_t a = order; a != 0; a &= a - 1) {
-      const int c = std::countr_zero(a);
+    // A whole cube (not clipped by the grid) of an undistorted camera takes
+    // classify_cube.
+    [[maybe_unused]] const bool cube = x1 - x0 == size && y1 - y0 == size && z1 - z0 == size;
+    const auto test = [&](int c) __attribute__((always_inline)) {
       const auto ci = static_cast<std::size_t>(c);
-      const Verdict verdict =
-          classify(f_.params[ci], f_.tiles[ci], x0, y0, z0, x1 - 1, y1 - 1, z1 - 1);
+      const CamParams& p = f_.params[ci];
+#if HULLCAP_CARVE_AVX2
+      if (cube && !p.distorted)
+        return classify_cube(cube_[ci], p, f_.tiles[ci], x0, y0, z0, size - 1);
+#endif
+      return classify(p, f_.tiles[ci], x0, y0, z0, x1 - 1, y1 - 1, z1 - 1);
+    };
+    // The camera that carved the last node is tried first: neighbouring
+    // nodes tend to fall outside the same silhouette. (One call site, so
+    // the test is inlined once.)
+    std::uint32_t order = active;
+    for (int c = ((active >> hint_) & 1U) != 0 ? hint_ : std::countr_zero(order); order != 0;
+         c = std::countr_zero(order)) {
+      const Verdict verdict = test(c);
       if (verdict == Verdict::kOutside) {
         hint_ = c;
         return;
       }
       if (verdict == Verdict::kInside) active &= ~(1U << c);
+      order &= ~(1U << c);
     }
     if (active == 0) {
       fill(x0, y0, z0, x1, y1, z1);
@@ -911,6 +1006,7 @@ class Traversal {
   int hint_ = 0;  // camera that carved the last node
 #if HULLCAP_CARVE_AVX2
   FloatBound grid_bound_[32] = {};
+  CubeConsts cube_[32];  // per undistorted camera
 #endif
 };
 

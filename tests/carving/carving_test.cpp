@@ -315,6 +315,39 @@ TEST(CpuCarver, CentresOnRoundingBoundariesFallBackToGoldArithmetic) {
 // the float bound is too loose and the double path takes over).
 TEST(CpuCarver, UndistortedRigsMatchGold) { expect_random_rigs_match_gold(123, true); }
 
+// Whole cubic nodes of undistorted cameras take their own node bound
+// (corner offsets per voxel of side, one register for the bound and the
+// pixel range): grids whose sides are powers of two, so every node is a
+// whole cube, on random undistorted rigs and masks, and the bench's ring rig
+// and person, against gold.
+TEST(CpuCarver, WholeCubicNodesMatchGold) {
+  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
+  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
+  std::mt19937 rng(77);
+  for (int trial = 0; trial < 6; ++trial) {
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    const int n = trial < 4 ? 64 : 128;
+    const GridSpec grid = GridSpec::box({-0.3, -0.5, 0.1}, {0.4, 0.2, 0.9}, n, n, n);
+    Rig rig = trial % 2 == 0 ? testing::random_rig(grid, rng, 4) : ring_rig({});
+    for (Camera& cam : rig.cameras) cam.dist = {0, 0, 0, 0, 0};
+    const auto masks = trial % 2 == 0 ? testing::random_masks(rig, rng)
+                                      : render_capsule_masks(rig, standing_person());
+    CarveOptions o;
+    o.grid = trial % 2 == 0 ? grid : GridSpec::default_volume(n);
+    Occupancy want;
+    GoldCarver(o).carve(rig, masks, want);
+    for (const CpuKernel k : kernels) {
+      for (const int threads : {1, 2}) {
+        o.threads = threads;
+        CpuCarver carver(o, k);
+        Occupancy got;
+        carver.carve(rig, masks, got);
+        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
+      }
+    }
+  }
+}
+
 // Centres projecting a small distance d from a rounding boundary (the
 // camera of the test above with the principal point moved by d, and scaled
 // so that its arithmetic is not exact in binary: f = 67.2 px at 2.1 m is
