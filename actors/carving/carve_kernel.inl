@@ -673,6 +673,32 @@ inline FloatBound float_bound(const CamParams& p, const double* mag, double wmin
 }
 #endif
 
+#if HULLCAP_CARVE_AVX2
+// An undistorted camera's per-frame constants for the float32 leaf path.
+struct LeafConsts {
+  __m256 lu, lv, lw;        // CamParams::hom_lanes
+  __m256 eu, eu1, ev, ev1;  // the grid-wide bound E, 1 - E (where it is tight enough)
+  __m256i width, height;    // with the sign bit flipped (unsigned compares)
+  __m256i stride;           // MaskTileView::pixel_stride
+};
+
+inline LeafConsts leaf_consts(const CamParams& p, const MaskTileView& t, const FloatBound& g) {
+  LeafConsts k;
+  k.lu = _mm256_loadu_ps(p.hom_lanes[0].data());
+  k.lv = _mm256_loadu_ps(p.hom_lanes[1].data());
+  k.lw = _mm256_loadu_ps(p.hom_lanes[2].data());
+  k.eu = _mm256_set1_ps(static_cast<float>(g.u));
+  k.eu1 = _mm256_set1_ps(static_cast<float>(1.0 - g.u));
+  k.ev = _mm256_set1_ps(static_cast<float>(g.v));
+  k.ev1 = _mm256_set1_ps(static_cast<float>(1.0 - g.v));
+  k.width = _mm256_set1_epi32(static_cast<int>(static_cast<std::uint32_t>(p.width) ^ 0x80000000U));
+  k.height =
+      _mm256_set1_epi32(static_cast<int>(static_cast<std::uint32_t>(p.height) ^ 0x80000000U));
+  k.stride = _mm256_set1_epi32(t.pixel_stride);
+  return k;
+}
+#endif
+
 class Traversal {
  public:
   Traversal(const Frame& f, Counters& counters) : f_(f), counters_(counters) {
@@ -699,6 +725,8 @@ class Traversal {
         if (a == 2) wmin = lo - leaf_span(p, a);
       }
       grid_bound_[static_cast<std::size_t>(c)] = float_bound(p, mag, wmin);
+      leaf_[static_cast<std::size_t>(c)] = leaf_consts(p, f.tiles[static_cast<std::size_t>(c)],
+                                                       grid_bound_[static_cast<std::size_t>(c)]);
     }
 #endif
   }
@@ -892,18 +920,18 @@ class Traversal {
       bu = b.u;
       bv = b.v;
     }
-    const __m256 lu = _mm256_loadu_ps(p.hom_lanes[0].data());
-    const __m256 lv = _mm256_loadu_ps(p.hom_lanes[1].data());
-    const __m256 lw = _mm256_loadu_ps(p.hom_lanes[2].data());
-    const __m256 eu = _mm256_set1_ps(static_cast<float>(bu));
-    const __m256 eu1 = _mm256_set1_ps(static_cast<float>(1.0 - bu));
-    const __m256 ev = _mm256_set1_ps(static_cast<float>(bv));
-    const __m256 ev1 = _mm256_set1_ps(static_cast<float>(1.0 - bv));
-    const __m256 w = _mm256_set1_ps(static_cast<float>(p.width));
-    const __m256 h = _mm256_set1_ps(static_cast<float>(p.height));
-    const __m256 one = _mm256_set1_ps(1.0F), zero = _mm256_setzero_ps();
-    const __m256i pixel_stride = _mm256_set1_epi32(t.pixel_stride);
-    const __m256i low5 = _mm256_set1_epi32(31);
+    // The camera's constants (per frame), the bound's from this leaf where
+    // the grid's is too loose.
+    const LeafConsts& lk = leaf_[static_cast<std::size_t>(c)];
+    __m256 eu = lk.eu, eu1 = lk.eu1, ev = lk.ev, ev1 = lk.ev1;
+    if (!g.ok) {
+      eu = _mm256_set1_ps(static_cast<float>(bu));
+      eu1 = _mm256_set1_ps(static_cast<float>(1.0 - bu));
+      ev = _mm256_set1_ps(static_cast<float>(bv));
+      ev1 = _mm256_set1_ps(static_cast<float>(1.0 - bv));
+    }
+    const __m256 one = _mm256_set1_ps(1.0F);
+    const __m256i low5 = _mm256_set1_epi32(31), sign = _mm256_set1_epi32(INT32_MIN);
     // The first centre of every row pair (j = 0, 2; k = 0 .. 3) in double,
     // rounded to float once: index 4 * (j / 2) + k.
     alignas(16) float base[3][8];
@@ -924,9 +952,9 @@ class Traversal {
         const std::uint32_t live = alive[r0] | (two ? alive[r0 + 1] << 4 : 0U);
         if (live == 0) continue;
         const int q = 2 * j + k;  // 4 * (j / 2) + k
-        const __m256 U = _mm256_add_ps(_mm256_broadcast_ss(base[0] + q), lu);
-        const __m256 V = _mm256_add_ps(_mm256_broadcast_ss(base[1] + q), lv);
-        const __m256 W = _mm256_add_ps(_mm256_broadcast_ss(base[2] + q), lw);
+        const __m256 U = _mm256_add_ps(_mm256_broadcast_ss(base[0] + q), lk.lu);
+        const __m256 V = _mm256_add_ps(_mm256_broadcast_ss(base[1] + q), lk.lv);
+        const __m256 W = _mm256_add_ps(_mm256_broadcast_ss(base[2] + q), lk.lw);
         const __m256 inv = _mm256_div_ps(one, W);
         const __m256 fu = _mm256_mul_ps(U, inv), fv = _mm256_mul_ps(V, inv);
         const __m256 pu = _mm256_floor_ps(fu), pv = _mm256_floor_ps(fv);
@@ -935,23 +963,24 @@ class Traversal {
             _mm256_or_ps(_mm256_cmp_ps(ru, eu, _CMP_LT_OQ), _mm256_cmp_ps(ru, eu1, _CMP_GT_OQ)),
             _mm256_or_ps(_mm256_cmp_ps(rv, ev, _CMP_LT_OQ), _mm256_cmp_ps(rv, ev1, _CMP_GT_OQ)));
         const std::uint32_t doubt = static_cast<std::uint32_t>(_mm256_movemask_ps(near)) & live;
-        const __m256 inside = _mm256_and_ps(
-            _mm256_and_ps(_mm256_cmp_ps(pu, zero, _CMP_GE_OQ), _mm256_cmp_ps(pu, w, _CMP_LT_OQ)),
-            _mm256_and_ps(_mm256_cmp_ps(pv, zero, _CMP_GE_OQ), _mm256_cmp_ps(pv, h, _CMP_LT_OQ)));
-        const std::uint32_t in_bits =
-            static_cast<std::uint32_t>(_mm256_movemask_ps(inside)) & live & ~doubt;
-        // No branch on in_bits (it is data-dependent at the silhouette's edge):
-        // pixels outside the image read word 0 (ignored).
-        const __m256i iu = _mm256_cvttps_epi32(_mm256_and_ps(inside, pu));
-        const __m256i iv = _mm256_cvttps_epi32(_mm256_and_ps(inside, pv));
+        // Pixel indices (floor); beyond int (or NaN) they convert to
+        // INT32_MIN, outside the image like every negative one: inside is
+        // 0 <= i < side as unsigned, a signed compare with the sign bits
+        // flipped.
+        const __m256i iu = _mm256_cvttps_epi32(pu), iv = _mm256_cvttps_epi32(pv);
+        const __m256i inside =
+            _mm256_and_si256(_mm256_cmpgt_epi32(lk.width, _mm256_xor_si256(iu, sign)),
+                             _mm256_cmpgt_epi32(lk.height, _mm256_xor_si256(iv, sign)));
+        // No branch on inside (it is data-dependent at the silhouette's
+        // edge): a masked gather, pixels outside the image read as 0.
         const __m256i word_index =
-            _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(iu, 5), pixel_stride), iv);
-        const __m256i words =
-            _mm256_i32gather_epi32(reinterpret_cast<const int*>(t.pixels), word_index, 4);
+            _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(iu, 5), lk.stride), iv);
+        const __m256i words = _mm256_mask_i32gather_epi32(
+            _mm256_setzero_si256(), reinterpret_cast<const int*>(t.pixels), word_index, inside, 4);
         const __m256i bits = _mm256_srlv_epi32(words, _mm256_and_si256(iu, low5));
         std::uint32_t keep = static_cast<std::uint32_t>(_mm256_movemask_ps(
                                  _mm256_castsi256_ps(_mm256_slli_epi32(bits, 31)))) &
-                             in_bits;
+                             live & ~doubt;
         tests += two ? 2 * kLeaf : kLeaf;
         // Gold's arithmetic for the doubtful ones: bit-identity rests on this.
         for (std::uint32_t d = doubt; d != 0; d &= d - 1) {
@@ -1007,6 +1036,7 @@ class Traversal {
 #if HULLCAP_CARVE_AVX2
   FloatBound grid_bound_[32] = {};
   CubeConsts cube_[32];  // per undistorted camera
+  LeafConsts leaf_[32];  // per undistorted camera
 #endif
 };
 
