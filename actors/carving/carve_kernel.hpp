@@ -50,14 +50,19 @@ struct Frame {
   // Rows owned by different work items can share a word (nx % 64 != 0): OR
   // into the occupancy atomically.
   bool atomic_words = true;
-  int block = 0;       // side of an octree root of a work item (voxels, a power of two)
-  int bx = 0, bz = 0;  // blocks along x and z; a work item is one (y, z) row of blocks
+  int block = 0;       // side of an octree root (voxels, a power of two)
+  int bx = 0, bz = 0;  // blocks along x and z
   int by = 0;
+  // A work item is a run of this many blocks along x (the last of a row
+  // shorter): (run, y, z), runs fastest, then y. Where words are not
+  // shared (atomic_words false) a run covers whole occupancy words.
+  int run = 0;
+  [[nodiscard]] int runs() const { return (bx + run - 1) / run; }
+  [[nodiscard]] int items() const { return runs() * by * bz; }
 };
 
 namespace portable {
-// Carves work items [first, last): item i is the row of blocks (iy, iz) =
-// (i % by, i / by), all x. Adds to counters.
+// Carves work items [first, last) (Frame::run). Adds to counters.
 void carve_items(const Frame& frame, int first, int last, Counters& counters);
 bool tiles_none(const MaskTileView& t, int x0, int y0, int x1, int y1);
 bool tiles_all(const MaskTileView& t, int x0, int y0, int x1, int y1);

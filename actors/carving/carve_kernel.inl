@@ -1059,9 +1059,11 @@ void carve_items(const Frame& frame, int first, int last, Counters& counters) {
   const std::uint32_t all_cameras =
       frame.cameras >= 32 ? ~std::uint32_t{0} : (std::uint32_t{1} << frame.cameras) - 1;
   Traversal t(frame, counters);
+  const int runs = frame.runs();
   for (int item = first; item < last; ++item) {
-    const int iy = item % frame.by, iz = item / frame.by;
-    for (int ix = 0; ix < frame.bx; ++ix) {
+    const int ir = item % runs, iy = (item / runs) % frame.by, iz = item / (runs * frame.by);
+    const int end = imin(frame.bx, (ir + 1) * frame.run);
+    for (int ix = ir * frame.run; ix < end; ++ix) {
       t.node(ix * frame.block, iy * frame.block, iz * frame.block, frame.block, all_cameras);
     }
   }

@@ -4,6 +4,7 @@
 #include "actors/carving/gold_carver.hpp"
 #include "actors/carving/mask_tiles.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -142,14 +143,17 @@ void CpuCarver::carve(const Rig& rig, const std::vector<cv::Mat>& masks, Occupan
   f.exact = &exact_test;
   f.exact_context = &exact;
   f.words = out.words().data();
-  // Work items: rows (along x) of a 4x4x4 split of the root (fewer if the
-  // grid is small). An item owns whole voxel rows, hence whole words when
-  // nx is a multiple of 64.
+  // Octree roots: a 4x4x4 split of the root (fewer if the grid is small).
+  // Work items: runs of roots along x covering whole 64-voxel occupancy
+  // words (nx a multiple of 64: no two items share a word, no atomics), else
+  // single roots (the words are OR-ed atomically anyway). One thread takes
+  // them all in order, row after row.
   f.block = std::max(kLeaf, root / 4);
   f.bx = (g.nx + f.block - 1) / f.block;
   f.by = (g.ny + f.block - 1) / f.block;
   f.bz = (g.nz + f.block - 1) / f.block;
-  const int items = f.by * f.bz;
+  f.run = g.nx % 64 == 0 ? std::min(f.bx, std::max(1, 64 / f.block)) : 1;
+  const int items = f.items();
   const bool portable = kernel_ == CpuKernel::kPortable;
   const auto carve_items = portable ? &carve_kernel::portable::carve_items
 #if defined(HULLCAP_CARVE_HAVE_AVX2)
@@ -174,9 +178,10 @@ void CpuCarver::carve(const Rig& rig, const std::vector<cv::Mat>& masks, Occupan
     std::atomic<std::int64_t> nodes{0}, leaf_tests{0}, exact_tests{0};
     auto run = [&] {
       tbb::parallel_for(std::size_t{0}, ncam, prepare);
-      tbb::parallel_for(0, items, [&](int item) {
+      // One traversal (its per-frame constants) per range of items.
+      tbb::parallel_for(tbb::blocked_range<int>(0, items), [&](const tbb::blocked_range<int>& r) {
         carve_kernel::Counters c;
-        carve_items(f, item, item + 1, c);
+        carve_items(f, r.begin(), r.end(), c);
         nodes += c.nodes;
         leaf_tests += c.leaf_tests;
         exact_tests += c.exact_tests;

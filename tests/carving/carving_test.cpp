@@ -348,6 +348,38 @@ TEST(CpuCarver, WholeCubicNodesMatchGold) {
   }
 }
 
+// Work items on the TBB arena: runs of octree roots along x that cover
+// whole occupancy words (nx a multiple of 64; roots narrower than, as wide
+// as and wider than a word, and a grid narrower than its roots) or single
+// roots (words OR-ed atomically), against gold.
+TEST(CpuCarver, WorkItemsOfEveryShapeMatchGold) {
+  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
+  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
+  std::mt19937 rng(41);
+  const int shapes[][3] = {
+      {128, 40, 36}, {192, 48, 40}, {256, 24, 20}, {64, 300, 8}, {100, 90, 30}};
+  for (const auto& n : shapes) {
+    SCOPED_TRACE("grid " + std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" +
+                 std::to_string(n[2]));
+    const GridSpec grid = GridSpec::box({-0.3, -0.5, 0.1}, {0.4, 0.2, 0.9}, n[0], n[1], n[2]);
+    const Rig rig = testing::random_rig(grid, rng, 3);
+    const auto masks = testing::random_masks(rig, rng);
+    CarveOptions o;
+    o.grid = grid;
+    Occupancy want;
+    GoldCarver(o).carve(rig, masks, want);
+    for (const CpuKernel k : kernels) {
+      for (const int threads : {1, 2, 4}) {
+        o.threads = threads;
+        CpuCarver carver(o, k);
+        Occupancy got;
+        carver.carve(rig, masks, got);
+        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
+      }
+    }
+  }
+}
+
 // Centres projecting a small distance d from a rounding boundary (the
 // camera of the test above with the principal point moved by d, and scaled
 // so that its arithmetic is not exact in binary: f = 67.2 px at 2.1 m is
