@@ -827,6 +827,21 @@ class Traversal {
     }
   }
 
+  // ORs a leaf's rows (alive[j + rows_y * k], bits from x0) into the
+  // occupancy words (nx a multiple of 64, words not shared).
+  [[gnu::always_inline]] void or_rows(int x0, int y0, int z0, int rows_y, int rows_z,
+                                      const std::uint32_t* alive) {
+    const unsigned shift = static_cast<unsigned>(x0 & 63);
+    const auto row_words = static_cast<std::size_t>(f_.nx / 64);
+    const std::size_t plane_words = row_words * static_cast<std::size_t>(f_.ny);
+    std::uint64_t* w = f_.words + index(x0, y0, z0) / 64;
+    for (int k = 0, r = 0; k < rows_z; ++k, w += plane_words) {
+      for (int j = 0; j < rows_y; ++j, ++r) {
+        w[static_cast<std::size_t>(j) * row_words] |= static_cast<std::uint64_t>(alive[r]) << shift;
+      }
+    }
+  }
+
   void leaf(int x0, int y0, int z0, int x1, int y1, int z1, std::uint32_t active) {
     const int n = x1 - x0, rows_y = y1 - y0, rows = rows_y * (z1 - z0);
     const std::uint32_t all = (std::uint32_t{1} << n) - 1;
@@ -846,14 +861,12 @@ class Traversal {
     }
     const int rows_z = z1 - z0;
     if (!f_.atomic_words && f_.nx % 64 == 0) {
-      // A leaf's rows (x0 a multiple of 4) never straddle a word.
-      const unsigned shift = static_cast<unsigned>(x0 & 63);
-      const auto row_words = static_cast<std::size_t>(f_.nx / 64);
-      for (int k = 0, r = 0; k < rows_z; ++k) {
-        std::uint64_t* w = f_.words + index(x0, y0, z0 + k) / 64;
-        for (int j = 0; j < rows_y; ++j, ++r, w += row_words) {
-          *w |= static_cast<std::uint64_t>(alive[r]) << shift;
-        }
+      // A leaf's rows (x0 a multiple of 4) never straddle a word; a whole
+      // leaf's 16 rows with constant counts.
+      if (rows_y == kLeaf && rows_z == kLeaf) {
+        or_rows(x0, y0, z0, kLeaf, kLeaf, alive);
+      } else {
+        or_rows(x0, y0, z0, rows_y, rows_z, alive);
       }
       return;
     }
