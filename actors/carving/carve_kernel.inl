@@ -958,7 +958,10 @@ class Traversal {
     }
     std::uint32_t left = 0;
     std::int64_t tests = 0;
+    // A whole leaf's 8 row pairs unrolled (constant offsets, no loop).
+#pragma GCC unroll 4
     for (int k = 0; k < rows_z; ++k) {
+#pragma GCC unroll 2
       for (int j = 0; j < rows_y; j += 2) {
         const int r0 = j + rows_y * k;
         const bool two = j + 1 < rows_y;
