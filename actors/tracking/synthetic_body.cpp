@@ -48,6 +48,16 @@ BodyPose puppet_pose(const PuppetParams& pp) {
   const double hip_z = 0.589 * h;
   J(j, Joint::kNeck) = Vec3(0, 0, 0.922 * h);
   J(j, Joint::kHeadTop) = Vec3(0.005 * h, 0, 0.987 * h);
+  {
+    // Neck flexion: the Head joint and its End Site turn forward about the
+    // base of the neck (where the voxelised neck starts).
+    const Vec3 base(0, 0, 0.862 * h);
+    const double cf = std::cos(pp.neck_flexion), sf = std::sin(pp.neck_flexion);
+    for (Joint k : {Joint::kNeck, Joint::kHeadTop}) {
+      const Vec3 d = J(j, k) - base;
+      J(j, k) = base + Vec3(cf * d.x() + sf * d.z(), d.y(), cf * d.z() - sf * d.x());
+    }
+  }
   J(j, Joint::kPelvis) = Vec3(0, 0, 0.642 * h);
   pose.chest = Vec3(0, 0, 0.80 * h);
   for (int s = 0; s < 2; ++s) {
@@ -92,7 +102,7 @@ BodyPose puppet_pose(const PuppetParams& pp) {
                   &pose.finger_r, &pose.chest}) {
     place(*p);
   }
-  pose.head_forward = rot * Vec3::UnitX();
+  pose.head_forward = rot * Vec3(std::cos(pp.neck_flexion), 0, -std::sin(pp.neck_flexion));
   pose.in_volume = true;
   return pose;
 }
@@ -101,17 +111,22 @@ void voxelise_body(const BodyPose& pose, const GridSpec& grid, SyntheticSets& ou
                    const VoxeliseOptions& options) {
   const Joints15& j = pose.joints;
   const auto at = [&](Joint k) { return j[static_cast<std::size_t>(idx(k))]; };
-  const double h = (at(Joint::kNeck) - at(Joint::kPelvis)).norm() / 0.28;
-  const Vec3 up = (at(Joint::kNeck) - at(Joint::kPelvis)).normalized();
-  const Vec3 head_c = at(Joint::kNeck) + up * 0.032 * h;
+  // Scale and trunk axis from the pelvis to the shoulders (the neck may bend).
+  const Vec3 shoulders = 0.5 * (at(Joint::kShoulderL) + at(Joint::kShoulderR));
+  const double h = (shoulders - at(Joint::kPelvis)).norm() / 0.18;
+  const Vec3 up = (shoulders - at(Joint::kPelvis)).normalized();
+  // The neck runs from its base on the trunk through the Head joint (neck
+  // flexion bends it forward), the head sits on it.
+  const Vec3 neck_base = at(Joint::kPelvis) + up * 0.22 * h;
+  const Vec3 neck_axis = (at(Joint::kNeck) - neck_base).normalized();
+  const Vec3 head_c = at(Joint::kNeck) + neck_axis * 0.032 * h;
   const double head_r = 0.05 * h;
   std::vector<Prim> prims;
   prims.push_back({head_c, head_c, head_r, head_r, options.skin_face, pose.head_forward});
   const Vec3 none = Vec3::Zero();
-  prims.push_back({at(Joint::kNeck) - up * 0.06 * h, head_c, 0.033 * h, 0.033 * h, false, none});
+  prims.push_back({neck_base, head_c, 0.033 * h, 0.033 * h, false, none});
   prims.push_back({at(Joint::kPelvis), pose.chest, 0.07 * h, 0.075 * h, false, none});
-  prims.push_back(
-      {pose.chest, at(Joint::kNeck) - up * 0.07 * h, 0.075 * h, 0.045 * h, false, none});
+  prims.push_back({pose.chest, neck_base - up * 0.01 * h, 0.075 * h, 0.045 * h, false, none});
   for (int s = 0; s < 2; ++s) {
     const bool l = s == 0;
     const Vec3 sh = at(l ? Joint::kShoulderL : Joint::kShoulderR);

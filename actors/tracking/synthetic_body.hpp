@@ -24,6 +24,7 @@ struct PuppetParams {
   std::array<double, 2> hip_flexion{0, 0};          // rad: thigh swung forward (negative = back)
   std::array<double, 2> hip_abduction{0.08, 0.08};  // rad: legs apart
   std::array<double, 2> knee_flexion{0, 0};         // rad: calf bent backwards
+  double neck_flexion = 0;  // rad: head and neck bent forward about the base of the neck
 };
 
 BodyPose puppet_pose(const PuppetParams& params);

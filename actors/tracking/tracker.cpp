@@ -63,6 +63,12 @@ void TrackerOptions::check() const {
   require(ratio(feet_height_ratio), "feet_height_ratio", "must be in (0, 2) (of L_stat)");
   require(head_joint_ratio >= 0 && head_joint_ratio < 0.5, "head_joint_ratio",
           "must be in [0, 0.5) (of L_stat; 0 = head_radius_ratio)");
+  require(neck_slab_ratio > 0 && neck_slab_ratio < 0.2, "neck_slab_ratio",
+          "must be in (0, 0.2) (of L_stat)");
+  require(neck_radius_ratio > 0 && neck_radius_ratio < 0.2, "neck_radius_ratio",
+          "must be in (0, 0.2) (of L_stat)");
+  require(head_top_below_hull_ratio < 0.1, "head_top_below_hull_ratio",
+          "must be below 0.1 (of L_stat; < 0 = head_joint_ratio)");
   require(pelvis_ratio >= 0 && pelvis_ratio < 1, "pelvis_ratio", "must be in [0, 1) (0 = cap)");
   require(hand_to_elbow_ratio >= 0 && hand_to_elbow_ratio < 1, "hand_to_elbow_ratio",
           "must be in [0, 1) (0 = forearm_ratio)");
@@ -555,6 +561,27 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   // holding the top of the shoulders or a raised arm leans its axis towards
   // them): the face direction, orthogonalised to it, would spin.
   if (axis.dot(ref) < std::cos(options_.head_axis_max_step)) axis = ref;
+  if (options_.head_axis_from_neck) {
+    // The neck slab below the sphere, around the reference axis.
+    const double r0 = body_.head_radius;
+    const double r1 = r0 + options_.neck_slab_ratio * body_.stature;
+    const double rad = options_.neck_radius_ratio * body_.stature;
+    Vec3 sum = Vec3::Zero();
+    int n = 0;
+    for (std::size_t k = 0; k < pts_.size(); ++k) {
+      if (active_[k] == 0) continue;
+      const Vec3 d = pts_[k].cast<double>() - c;
+      const double along = -d.dot(ref);
+      if (along < r0 || along > r1) continue;
+      if ((d + along * ref).squaredNorm() > rad * rad) continue;
+      sum += pts_[k].cast<double>();
+      ++n;
+    }
+    if (n >= options_.min_component) {
+      const Vec3 up = unit_or(c - sum / n, ref);
+      if (up.dot(ref) >= std::cos(options_.head_axis_max_step)) axis = up;
+    }
+  }
   cur_.head_centre = c;
   cur_.head_axis = axis;
   // The paper's T and B are where the sphere meets the axis; the truth's head
@@ -562,6 +589,23 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   const double rj =
       options_.head_joint_ratio > 0 ? options_.head_joint_ratio * body_.stature : body_.head_radius;
   J(cur_.j, Joint::kHeadTop) = c + axis * rj;
+  if (options_.head_top_below_hull_ratio >= 0) {
+    // The crown: the highest active voxel along the axis near it, in a
+    // sphere larger than the head's (a long head pokes out of R_head).
+    const double reach = 1.5 * body_.head_radius;
+    const double side = 0.5 * body_.head_radius;
+    double top = 0;
+    for (std::size_t k = 0; k < pts_.size(); ++k) {
+      if (active_[k] == 0) continue;
+      const Vec3 d = pts_[k].cast<double>() - c;
+      const double along = d.dot(axis);
+      if (along <= top || along > reach || (d - along * axis).squaredNorm() > side * side) continue;
+      top = along;
+    }
+    const double half_voxel = 0.5 * grid_.voxel_size().z();
+    J(cur_.j, Joint::kHeadTop) =
+        c + axis * (top + half_voxel - options_.head_top_below_hull_ratio * body_.stature);
+  }
   cur_.b = c - axis * rj;
   J(cur_.j, Joint::kNeck) = cur_.b;
   cur_.b2f = face_direction(face_c, c, axis, init ? Vec3(face_c - c) : prev_.b2f);

@@ -118,6 +118,17 @@ struct TrackerOptions {
   // rad: a head axis turning more than this from the previous frame's (from
   // the vertical at initialisation) is noise; the previous one is kept.
   double head_axis_max_step = 0.5;
+  // Head axis from the neck: the direction from the centroid of the hull's
+  // neck slab (the voxels just below the head sphere, within
+  // neck_radius_ratio * L_stat of the axis, neck_slab_ratio * L_stat thick)
+  // to the head centre, instead of the head set's principal axis (a head
+  // that is about as deep as it is tall has no reliable principal axis).
+  bool head_axis_from_neck = true;
+  double neck_slab_ratio = 0.03;
+  double neck_radius_ratio = 0.045;
+  // Head top from the hull: the top of the head set along its axis less this
+  // (the joint under the scalp), / L_stat; < 0 = C + head_joint_ratio along the axis.
+  double head_top_below_hull_ratio = 0.015;
   int head_max_iterations = 20;
   double epsilon_torso = 0.002;  // m: lower cap step (and axis-to-centroid distance) that ends it
   int torso_max_iterations = 20;

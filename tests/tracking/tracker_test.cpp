@@ -438,6 +438,31 @@ TEST(Tracker, MeasuresTheShouldersHalfWidth) {
   EXPECT_NEAR(rp.back().body.shoulder_half_width, 0.2 * rp.back().body.stature, 1e-9);
 }
 
+TEST(Tracker, FollowsTheHeadOnABentNeck) {
+  // Head and neck bend forward by 0.5 rad about the base of the neck: the
+  // head axis (neck to head top) follows, found from the neck below the
+  // head sphere, and the head top from the crown of the hull.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.neck_flexion = std::clamp(0.03 * (i - 10), 0.0, 0.5);
+    return p;
+  };
+  const auto axis_error = [](const PoseResult& r, const BodyPose& t) {
+    const auto at = [](const auto& j, Joint k) { return j[static_cast<std::size_t>(idx(k))]; };
+    const Eigen::Vector3d a = (at(r.joints, Joint::kHeadTop) - at(r.joints, Joint::kNeck));
+    const Eigen::Vector3d b = (at(t.joints, Joint::kHeadTop) - at(t.joints, Joint::kNeck));
+    return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
+  };
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 40, script, &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  EXPECT_LT(axis_error(rs.back(), truth.back()), 0.15) << describe(rs.back(), truth.back());
+  EXPECT_LT(joint_error(rs.back(), truth.back(), idx(Joint::kNeck)), 0.02);
+  EXPECT_LT(joint_error(rs.back(), truth.back(), idx(Joint::kHeadTop)), 0.025);
+}
+
 TEST(Tracker, MeasuresTheCrotchAndPlacesThePelvisFromIt) {
   // Legs apart: the gap between them is seen below the torso, and the
   // pelvis and hips follow it rather than the fixed ratio from B.
