@@ -122,7 +122,12 @@ void CpuCarver::carve(const Rig& rig, const std::vector<cv::Mat>& masks, Occupan
     throw Error(fmt::format("cpu carver: at most 32 cameras supported, rig has {}", rig.size()));
   }
   const GridSpec& g = options_.grid;
-  out.reset(g);
+  // On the TBB arena an occupancy of the same grid as the last frame is
+  // zeroed in parallel with the mask summaries (below); otherwise here.
+  const auto word_count = static_cast<std::size_t>((g.count() + 63) / 64);
+  const bool zero_later =
+      options_.threads != 1 && out.spec() == g && out.words().size() == word_count;
+  if (!zero_later) out.reset(g);
   Impl& m = *impl_;
   const auto ncam = static_cast<std::size_t>(rig.size());
   m.tiles.resize(ncam);
@@ -176,8 +181,20 @@ void CpuCarver::carve(const Rig& rig, const std::vector<cv::Mat>& masks, Occupan
   } else {
     f.atomic_words = g.nx % 64 != 0;
     std::atomic<std::int64_t> nodes{0}, leaf_tests{0}, exact_tests{0};
+    // Tasks: the cameras' mask summaries, then the occupancy's zeroing in
+    // chunks of 32 K words (256 KB), if it was left to this step.
+    constexpr std::size_t kZeroChunk = std::size_t{1} << 15;
+    const std::size_t zero_tasks = zero_later ? (word_count + kZeroChunk - 1) / kZeroChunk : 0;
+    std::uint64_t* words = out.words().data();
     auto run = [&] {
-      tbb::parallel_for(std::size_t{0}, ncam, prepare);
+      tbb::parallel_for(std::size_t{0}, ncam + zero_tasks, [&](std::size_t i) {
+        if (i < ncam) {
+          prepare(i);
+          return;
+        }
+        const std::size_t first = (i - ncam) * kZeroChunk;
+        std::fill(words + first, words + std::min(word_count, first + kZeroChunk), 0);
+      });
       // One traversal (its per-frame constants) per range of items.
       tbb::parallel_for(tbb::blocked_range<int>(0, items), [&](const tbb::blocked_range<int>& r) {
         carve_kernel::Counters c;
