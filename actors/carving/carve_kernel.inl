@@ -935,14 +935,17 @@ class Traversal {
     }
     // The camera's constants (per frame), the bound's from this leaf where
     // the grid's is too loose.
-    const LeafConsts& lk = leaf_[static_cast<std::size_t>(c)];
-    __m256 eu = lk.eu, eu1 = lk.eu1, ev = lk.ev, ev1 = lk.ev1;
+    const LeafConsts* kp = &leaf_[static_cast<std::size_t>(c)];
+    LeafConsts local;
     if (!g.ok) {
-      eu = _mm256_set1_ps(static_cast<float>(bu));
-      eu1 = _mm256_set1_ps(static_cast<float>(1.0 - bu));
-      ev = _mm256_set1_ps(static_cast<float>(bv));
-      ev1 = _mm256_set1_ps(static_cast<float>(1.0 - bv));
+      local = *kp;
+      local.eu = _mm256_set1_ps(static_cast<float>(bu));
+      local.eu1 = _mm256_set1_ps(static_cast<float>(1.0 - bu));
+      local.ev = _mm256_set1_ps(static_cast<float>(bv));
+      local.ev1 = _mm256_set1_ps(static_cast<float>(1.0 - bv));
+      kp = &local;
     }
+    const LeafConsts& lk = *kp;
     const __m256 one = _mm256_set1_ps(1.0F);
     const __m256i low5 = _mm256_set1_epi32(31), sign = _mm256_set1_epi32(INT32_MIN);
     // The first centre of every row pair (j = 0, 2; k = 0 .. 3) in double,
@@ -975,9 +978,10 @@ class Traversal {
         const __m256 fu = _mm256_mul_ps(U, inv), fv = _mm256_mul_ps(V, inv);
         const __m256 pu = _mm256_floor_ps(fu), pv = _mm256_floor_ps(fv);
         const __m256 ru = _mm256_sub_ps(fu, pu), rv = _mm256_sub_ps(fv, pv);
-        const __m256 near = _mm256_or_ps(
-            _mm256_or_ps(_mm256_cmp_ps(ru, eu, _CMP_LT_OQ), _mm256_cmp_ps(ru, eu1, _CMP_GT_OQ)),
-            _mm256_or_ps(_mm256_cmp_ps(rv, ev, _CMP_LT_OQ), _mm256_cmp_ps(rv, ev1, _CMP_GT_OQ)));
+        const __m256 near = _mm256_or_ps(_mm256_or_ps(_mm256_cmp_ps(ru, lk.eu, _CMP_LT_OQ),
+                                                      _mm256_cmp_ps(ru, lk.eu1, _CMP_GT_OQ)),
+                                         _mm256_or_ps(_mm256_cmp_ps(rv, lk.ev, _CMP_LT_OQ),
+                                                      _mm256_cmp_ps(rv, lk.ev1, _CMP_GT_OQ)));
         const std::uint32_t doubt = static_cast<std::uint32_t>(_mm256_movemask_ps(near)) & live;
         // Pixel indices (floor); beyond int (or NaN) they convert to
         // INT32_MIN, outside the image like every negative one: inside is
