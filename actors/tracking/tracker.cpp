@@ -197,6 +197,32 @@ void Tracker::set_body(double stature) {
     body_.shoulder_half_width =
         std::clamp(*q - o.shoulder_surface_ratio * stature, 0.04 * stature, 0.2 * stature);
   }
+  body_.shoulder_drop = o.shoulder_drop_ratio * stature;
+  if (o.measure_shoulder_drop && !shoulder_tops_.empty()) {
+    // Per frame the highest hull over the outer quarter of each shoulder's
+    // half width (the arm's root, not the neck or the chest).
+    const double bin = grid_.voxel_size().x();
+    const double half = body_.shoulder_half_width + o.shoulder_surface_ratio * stature;
+    const int k0 = static_cast<int>(std::floor(0.75 * half / bin));
+    const int k1 = std::min(kShoulderBins - 1, static_cast<int>(std::floor(half / bin)));
+    tmp_widths_.clear();
+    for (const ShoulderTops& t : shoulder_tops_) {
+      for (int side = 0; side < 2; ++side) {
+        float top = std::numeric_limits<float>::max();
+        for (int k = k0; k <= k1; ++k) {
+          top = std::min(top, t[static_cast<std::size_t>(side * kShoulderBins + k)]);
+        }
+        if (top < std::numeric_limits<float>::max()) tmp_widths_.push_back(top);
+      }
+    }
+    if (tmp_widths_.size() >= 8) {
+      // A high quantile: an arm raised over the shoulder only lifts the top.
+      const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(9 * tmp_widths_.size() / 10);
+      std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+      body_.shoulder_drop =
+          std::clamp(*q + o.shoulder_surface_ratio * stature, 0.03 * stature, 0.2 * stature);
+    }
+  }
   body_.pelvis_drop = o.pelvis_ratio > 0 ? o.pelvis_ratio * stature : body_.torso_length;
   body_.hip_drop = body_.pelvis_drop + o.hip_drop_ratio * stature;
   body_.crotch_drop = 0;
@@ -298,7 +324,7 @@ double Tracker::shoulder_extent() const {
   // voxels from the torso axis outwards on each side, to the first gap
   // (an arm held away or a hand beyond it is not the shoulder).
   const double h = body_.stature;
-  const double drop = options_.shoulder_drop_ratio * h;
+  const double drop = body_.shoulder_drop;
   const double slab = std::max(0.015 * h, grid_.voxel_size().z());
   const double depth = 0.12 * h;
   const double bin = grid_.voxel_size().x();
@@ -319,6 +345,26 @@ double Tracker::shoulder_extent() const {
     sum += k * bin;
   }
   return 0.5 * sum;
+}
+
+void Tracker::shoulder_tops(ShoulderTops& out) const {
+  // Per lateral bin on each side of the torso axis, the highest hull voxel
+  // (its drop below B along D_t2d) near the torso's plane, between the head
+  // and the chest.
+  out.fill(std::numeric_limits<float>::max());
+  const double h = body_.stature;
+  const double depth = 0.05 * h;
+  const double bin = grid_.voxel_size().x();
+  for (const Point3f& pf : pts_) {
+    const Vec3 q = pf.cast<double>() - cur_.b;
+    const double drop = q.dot(cur_.t2d);
+    if (drop < 0.02 * h || drop > 0.25 * h || std::abs(q.dot(cur_.b2f)) > depth) continue;
+    const double lat = q.dot(cur_.l2r);
+    const int k = static_cast<int>(std::floor(std::abs(lat) / bin));
+    if (k >= kShoulderBins) continue;
+    float& t = out[static_cast<std::size_t>((lat > 0 ? 1 : 0) * kShoulderBins + k)];
+    t = std::min(t, static_cast<float>(drop));
+  }
 }
 
 // ---------------------------------------------------------------- input ---
@@ -738,8 +784,7 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
   const double reach = body_.arm + body_.hand_to_elbow;
   auto beyond_reach = [&](const Vec3& h, bool right) {
     const double half = body_.shoulder_half_width;
-    const Vec3 s = cur_.b + cur_.t2d * options_.shoulder_drop_ratio * body_.stature +
-                   cur_.l2r * (right ? half : -half);
+    const Vec3 s = cur_.b + cur_.t2d * body_.shoulder_drop + cur_.l2r * (right ? half : -half);
     return std::max(0.0, (h - s).norm() - options_.reach_slack * reach - 0.05);
   };
   Vec3& hl = J(cur_.j, Joint::kHandL);
@@ -964,7 +1009,7 @@ void Tracker::fit_shoulders() {
   labeler_.label(grid_, tmp_ids_, comps_, static_cast<std::size_t>(options_.min_component));
   tmp_pts_.clear();
   for (std::uint32_t k : set_a_) tmp_pts_.push_back(pts_[k]);
-  const double drop = options_.shoulder_drop_ratio * body_.stature;
+  const double drop = body_.shoulder_drop;
   const double half = body_.shoulder_half_width;
   used_.assign(comps_.count(), 0);
   // The elbows on their circles, when the side check below has found them.
@@ -995,7 +1040,8 @@ void Tracker::fit_shoulders() {
     have_circle_elbows = true;
   }
   if (options_.measure_arms && options_.elbow_ik && have_limb_occ_ && measuring_ &&
-      hands_case_ == HandsCase::kTwoDistinct) {
+      (hands_case_ == HandsCase::kTwoDistinct ||
+       (options_.measure_arms_colliding && hands_case_ == HandsCase::kTwoColliding))) {
     // Score each candidate pair of arm lengths on this frame's arms.
     const double h = body_.stature;
     for (int side = 0; side < 2; ++side) {
@@ -1339,6 +1385,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
       ok = false;
     } else {
       shoulder_widths_.clear();
+      shoulder_tops_.clear();
       arm_totals_.fill(0);
       arm_frames_ = 0;
       crotch_drops_.clear();
@@ -1353,6 +1400,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
         frames_since_init_ = 0;
         stature_sum_ = 0;
         shoulder_widths_.clear();
+        shoulder_tops_.clear();
         filter_.reset();
       }
     }
@@ -1381,6 +1429,10 @@ PoseResult Tracker::update(const TrackerInput& in) {
       if (options_.measure_shoulders) {
         const double w = shoulder_extent();
         if (w > 0) shoulder_widths_.push_back(w);
+        if (options_.measure_shoulder_drop) {
+          shoulder_tops_.emplace_back();
+          shoulder_tops(shoulder_tops_.back());
+        }
       }
       if (options_.measure_crotch) {
         const double c = crotch_extent();

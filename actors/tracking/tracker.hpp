@@ -57,6 +57,12 @@ struct TrackerOptions {
   // height, less the arm's radius) instead of shoulder_half_width_ratio.
   bool measure_shoulders = true;
   double shoulder_surface_ratio = 0.03;  // joint centre inside the hull's side, / L_stat
+  // And the shoulders' drop below B: the top of the hull above the
+  // shoulder (the outer quarter of the half width, over the refine frames;
+  // a high quantile, raised arms only lift it) less shoulder_surface_ratio.
+  // Off: 0.7 mm better on the studio clips, but a centimetre's change of the
+  // shoulders moves the arm-length measurement (see README).
+  bool measure_shoulder_drop = false;
 
   // Elbows: the forearm-axis elbow moved onto the circle that keeps the
   // upper arm (L_arm from the shoulder prior) and the forearm (hand to elbow)
@@ -80,6 +86,7 @@ struct TrackerOptions {
   // of L_stat), the one whose elbow circles hold the most limb voxels on
   // frames with two distinct hands. Off: arm_ratio and hand_to_elbow_ratio.
   bool measure_arms = true;
+  bool measure_arms_colliding = true;  // also on frames whose two forearms touch
 
   // Hips: the paper's thigh extremum pulled towards the hip joint on the
   // pelvis frame (CMU proportions) by this weight.
@@ -195,6 +202,7 @@ struct Anthropometry {
   double calf = 0;
   double reach = 0;
   double shoulder_half_width = 0;  // shoulder joint to the torso axis, along D_l2r
+  double shoulder_drop = 0;        // B to the shoulder joints along D_t2d
   double hand_to_elbow = 0;        // hand centre to elbow
   double pelvis_drop = 0;          // B to the pelvis along D_t2d
   double hip_drop = 0;             // B to the hips' prior along D_t2d
@@ -279,6 +287,9 @@ class Tracker {
   bool bones_plausible() const;
   void set_body(double stature);
   [[nodiscard]] double shoulder_extent() const;
+  static constexpr int kShoulderBins = 64;
+  using ShoulderTops = std::array<float, 2 * kShoulderBins>;
+  void shoulder_tops(ShoulderTops& out) const;
   [[nodiscard]] double crotch_extent() const;
   void finish(PoseResult& out);
 
@@ -299,7 +310,8 @@ class Tracker {
   bool ever_tracked_ = false;
   int frames_since_init_ = 0;
   double stature_sum_ = 0;
-  std::vector<double> shoulder_widths_;  // shoulder_extent() over the refine frames
+  std::vector<double> shoulder_widths_;      // shoulder_extent() over the refine frames
+  std::vector<ShoulderTops> shoulder_tops_;  // shoulder_tops() over the refine frames
   std::vector<double> tmp_widths_;
   static constexpr std::array<double, 5> kArmUpper{0.15, 0.17, 0.19, 0.21, 0.23};
   static constexpr std::array<double, 6> kArmLower{0.12, 0.14, 0.16, 0.18, 0.20, 0.22};

@@ -438,6 +438,40 @@ TEST(Tracker, MeasuresTheShouldersHalfWidth) {
   EXPECT_NEAR(rp.back().body.shoulder_half_width, 0.2 * rp.back().body.stature, 1e-9);
 }
 
+TEST(Tracker, MeasuresTheShouldersDrop) {
+  // Over the refine frames the shoulders' height below B comes from the top
+  // of the hull over them: a wrong fixed ratio is corrected.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.arm_abduction = {0.25 + 0.01 * (i % 5), 0.25};
+    return p;
+  };
+  const auto height_error = [](const PoseResult& r, const BodyPose& t) {
+    double e = 0;
+    for (Joint k : {Joint::kShoulderL, Joint::kShoulderR}) {
+      const auto i = static_cast<std::size_t>(idx(k));
+      e = std::max(e, std::abs(r.joints[i].z() - t.joints[i].z()));
+    }
+    return e;
+  };
+  TrackerOptions o;
+  o.measure_shoulder_drop = true;
+  o.shoulder_drop_ratio = 0.05;  // the puppet's is 0.10
+  Tracker measured(o);
+  std::vector<BodyPose> truth;
+  const auto rs = run(measured, g, 35, script, &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  EXPECT_LT(height_error(rs.back(), truth.back()), 0.025) << describe(rs.back(), truth.back());
+  EXPECT_GT(rs.back().body.shoulder_drop, 0.08 * rs.back().body.stature);
+  o.measure_shoulder_drop = false;
+  Tracker fixed(o);
+  std::vector<BodyPose> truth_fixed;
+  const auto rf = run(fixed, g, 35, script, &truth_fixed);
+  ASSERT_EQ(rf.back().state, TrackState::kTracking);
+  EXPECT_GT(height_error(rf.back(), truth_fixed.back()), 0.05);
+}
+
 TEST(Tracker, FollowsTheHeadOnABentNeck) {
   // Head and neck bend forward by 0.5 rad about the base of the neck: the
   // head axis (neck to head top) follows, found from the neck below the
