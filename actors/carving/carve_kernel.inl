@@ -847,8 +847,11 @@ class Traversal {
     const std::uint32_t all = (std::uint32_t{1} << n) - 1;
     std::uint32_t alive[kLeaf * kLeaf];
     for (int r = 0; r < rows; ++r) alive[r] = all;
-    for (std::uint32_t a = active; a != 0; a &= a - 1) {
-      const int c = std::countr_zero(a);
+    // The camera that carved or emptied last goes first, as in node().
+    std::uint32_t order = active;
+    for (int c = ((active >> hint_) & 1U) != 0 ? hint_ : std::countr_zero(order); order != 0;
+         c = std::countr_zero(order)) {
+      order &= ~(1U << c);
       const CamParams& p = f_.params[static_cast<std::size_t>(c)];
       int fast = -1;  // the float path's answer (any left), -1 where it does not apply
 #if HULLCAP_CARVE_AVX2
@@ -857,7 +860,10 @@ class Traversal {
       const bool any = fast >= 0     ? fast != 0
                        : p.distorted ? camera_rows<true>(c, x0, y0, z0, rows_y, rows, alive)
                                      : camera_rows<false>(c, x0, y0, z0, rows_y, rows, alive);
-      if (!any) return;
+      if (!any) {
+        hint_ = c;  // tried first on the next node, as for a carving node
+        return;
+      }
     }
     const int rows_z = z1 - z0;
     if (!f_.atomic_words && f_.nx % 64 == 0) {
