@@ -248,11 +248,18 @@ inline double hmax4(__m256d a, __m256d b) {
   return footprint(p, tiles, u, v);
 }
 
-// An undistorted camera's per-frame constants for classify_cube.
+// An undistorted camera's per-frame constants for classify_cube (and the
+// float leaf path's first centres).
 struct CubeConsts {
   // Per component (U, V, W): the offsets of a cube's 4 lower corners from its
   // first, per voxel of side, [0, hx, hy, hx + hy], and hz for the upper 4.
   __m256d hxy[3], hz[3];
+  // [U, V, W, 0] of the first centre and of one voxel's step along x, y, z:
+  // a voxel's (U, V, W) in one register (three FMAs per node and camera).
+  __m256d org, sx, sy, sz;
+  // Per component, [0, 1, 2, 3] hz and the same + 2 hy: the float leaf
+  // path's row pairs' first centres from the leaf's.
+  __m256d kz[3], kz2[3];
   __m256d lim;      // [w - 1, h - 1, w - 1, h - 1]: the last pixel
   __m256d out_lim;  // [w - 1, h - 1, 0, 0]
   __m256d in_lim;   // [0, 0, w - 1, h - 1]
@@ -263,7 +270,16 @@ inline CubeConsts cube_consts(const CamParams& p) {
   for (std::size_t i = 0; i < 3; ++i) {
     k.hxy[i] = _mm256_set_pd(p.hom_x[i] + p.hom_y[i], p.hom_y[i], p.hom_x[i], 0.0);
     k.hz[i] = _mm256_set1_pd(p.hom_z[i]);
+    k.kz[i] = _mm256_mul_pd(_mm256_set_pd(3.0, 2.0, 1.0, 0.0), k.hz[i]);
+    k.kz2[i] = _mm256_add_pd(k.kz[i], _mm256_set1_pd(2.0 * p.hom_y[i]));
   }
+  const auto v = [](const std::array<double, 3>& a) {
+    return _mm256_set_pd(0.0, a[2], a[1], a[0]);
+  };
+  k.org = v(p.hom_origin);
+  k.sx = v(p.hom_x);
+  k.sy = v(p.hom_y);
+  k.sz = v(p.hom_z);
   const double w1 = p.width - 1.0, h1 = p.height - 1.0;
   k.lim = _mm256_set_pd(h1, w1, h1, w1);
   k.out_lim = _mm256_set_pd(0.0, 0.0, h1, w1);
@@ -275,26 +291,33 @@ inline CubeConsts cube_consts(const CamParams& p) {
 // voxels), with the corner offsets from CubeConsts and the four min / max
 // reductions, the padding and the pixel range done in one register
 // [u.lo, v.lo, u.hi, v.hi].
-[[gnu::always_inline]] inline Verdict classify_cube(const CubeConsts& k, const CamParams& p,
-                                                    const MaskTileView& tiles, int x0, int y0,
-                                                    int z0, int d) {
+[[gnu::always_inline]] inline __m256d hom_at(const CubeConsts& k, int x, int y, int z) {
+  return _mm256_fmadd_pd(
+      _mm256_set1_pd(z), k.sz,
+      _mm256_fmadd_pd(_mm256_set1_pd(y), k.sy, _mm256_fmadd_pd(_mm256_set1_pd(x), k.sx, k.org)));
+}
+
+[[gnu::always_inline]] inline Verdict classify_cube(const CubeConsts& k, const MaskTileView& tiles,
+                                                    int x0, int y0, int z0, int d) {
   const __m256d vd = _mm256_set1_pd(d);
-  const double fx0 = x0, fy0 = y0, fz0 = z0;
-  const auto corners = [&](std::size_t i, __m256d& lo, __m256d& hi) {
-    const double base = p.hom_origin[i] + fx0 * p.hom_x[i] + fy0 * p.hom_y[i] + fz0 * p.hom_z[i];
-    lo = _mm256_fmadd_pd(vd, k.hxy[i], _mm256_set1_pd(base));
+  const __m256d base = hom_at(k, x0, y0, z0);
+  const __m256d base_u = _mm256_permute4x64_pd(base, 0x00);
+  const __m256d base_v = _mm256_permute4x64_pd(base, 0x55);
+  const __m256d base_w = _mm256_permute4x64_pd(base, 0xAA);
+  const auto corners = [&](std::size_t i, __m256d b, __m256d& lo, __m256d& hi) {
+    lo = _mm256_fmadd_pd(vd, k.hxy[i], b);
     hi = _mm256_fmadd_pd(vd, k.hz[i], lo);
   };
   __m256d u0, u1, v0, v1, w0, w1;
-  corners(2, w0, w1);
+  corners(2, base_w, w0, w1);
   const __m256d min_depth = _mm256_set1_pd(kMinDepth);
   // Depth is linear over the box: all corners in front => the whole box is.
   if (_mm256_movemask_pd(_mm256_and_pd(_mm256_cmp_pd(w0, min_depth, _CMP_GT_OQ),
                                        _mm256_cmp_pd(w1, min_depth, _CMP_GT_OQ))) != 0xF) {
     return Verdict::kMixed;
   }
-  corners(0, u0, u1);
-  corners(1, v0, v1);
+  corners(0, base_u, u0, u1);
+  corners(1, base_v, v0, v1);
   const __m256d one = _mm256_set1_pd(1.0);
   const __m256d inv0 = _mm256_div_pd(one, w0), inv1 = _mm256_div_pd(one, w1);
   const __m256d pu0 = _mm256_mul_pd(u0, inv0), pu1 = _mm256_mul_pd(u1, inv1);
@@ -742,8 +765,7 @@ class Traversal {
       const auto ci = static_cast<std::size_t>(c);
       const CamParams& p = f_.params[ci];
 #if HULLCAP_CARVE_AVX2
-      if (cube && !p.distorted)
-        return classify_cube(cube_[ci], p, f_.tiles[ci], x0, y0, z0, size - 1);
+      if (cube && !p.distorted) return classify_cube(cube_[ci], f_.tiles[ci], x0, y0, z0, size - 1);
 #endif
       return classify(p, f_.tiles[ci], x0, y0, z0, x1 - 1, y1 - 1, z1 - 1);
     };
@@ -921,14 +943,14 @@ class Traversal {
     const int rows_y = kWhole ? kLeaf : rows_y_any, rows_z = kWhole ? kLeaf : rows_z_any;
     const CamParams& p = f_.params[static_cast<std::size_t>(c)];
     const MaskTileView& t = f_.tiles[static_cast<std::size_t>(c)];
-    double o[3];
-    for (std::size_t a = 0; a < 3; ++a) {
-      o[a] = p.hom_origin[a] + x0 * p.hom_x[a] + y0 * p.hom_y[a] + z0 * p.hom_z[a];
-    }
+    const CubeConsts& ck = cube_[static_cast<std::size_t>(c)];
+    const __m256d ov = hom_at(ck, x0, y0, z0);  // [U, V, W, 0] of the first centre
     // The whole grid's bound where it is tight enough, else this leaf's.
     const FloatBound& g = grid_bound_[static_cast<std::size_t>(c)];
     double bu = g.u, bv = g.v;
     if (!g.ok) {
+      alignas(32) double o[4];
+      _mm256_store_pd(o, ov);
       double mag[3], span[3];
       for (std::size_t a = 0; a < 3; ++a) {
         span[a] = leaf_span(p, a);
@@ -957,13 +979,11 @@ class Traversal {
     // The first centre of every row pair (j = 0, 2; k = 0 .. 3) in double,
     // rounded to float once: index 4 * (j / 2) + k.
     alignas(16) float base[3][8];
-    const __m256d kk = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+    const __m256d o_a[3] = {_mm256_permute4x64_pd(ov, 0x00), _mm256_permute4x64_pd(ov, 0x55),
+                            _mm256_permute4x64_pd(ov, 0xAA)};
     for (std::size_t a = 0; a < 3; ++a) {
-      const __m256d b0 =
-          _mm256_add_pd(_mm256_set1_pd(o[a]), _mm256_mul_pd(kk, _mm256_set1_pd(p.hom_z[a])));
-      const __m256d b2 = _mm256_add_pd(b0, _mm256_set1_pd(2.0 * p.hom_y[a]));
-      _mm_store_ps(base[a], _mm256_cvtpd_ps(b0));
-      _mm_store_ps(base[a] + 4, _mm256_cvtpd_ps(b2));
+      _mm_store_ps(base[a], _mm256_cvtpd_ps(_mm256_add_pd(o_a[a], ck.kz[a])));
+      _mm_store_ps(base[a] + 4, _mm256_cvtpd_ps(_mm256_add_pd(o_a[a], ck.kz2[a])));
     }
     std::uint32_t left = 0;
     std::int64_t tests = 0;
