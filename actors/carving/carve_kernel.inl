@@ -877,7 +877,11 @@ class Traversal {
       const CamParams& p = f_.params[static_cast<std::size_t>(c)];
       int fast = -1;  // the float path's answer (any left), -1 where it does not apply
 #if HULLCAP_CARVE_AVX2
-      if (!p.distorted) fast = camera_rows_f32(c, x0, y0, z0, rows_y, z1 - z0, alive);
+      if (!p.distorted) {
+        // The first camera of a whole 4^3 leaf sees every voxel alive.
+        const bool first = order == (active & ~(1U << c)) && n == kLeaf;
+        fast = camera_rows_f32(c, x0, y0, z0, rows_y, z1 - z0, first, alive);
+      }
 #endif
       const bool any = fast >= 0     ? fast != 0
                        : p.distorted ? camera_rows<true>(c, x0, y0, z0, rows_y, rows, alive)
@@ -930,14 +934,19 @@ class Traversal {
   // (~1e-12 px). A centre with |q| > Q projects outside the image by more
   // than Q - E (the error grows at most linearly in |q|, with slope < E), so
   // carving it is right as long as E < 1; the path requires E < 1e-2.
-  int camera_rows_f32(int c, int x0, int y0, int z0, int rows_y, int rows_z, std::uint32_t* alive) {
-    // Whole leaves (the common case) with the row counts as constants.
-    return rows_y == kLeaf && rows_z == kLeaf
-               ? camera_rows_f32_rows<true>(c, x0, y0, z0, kLeaf, kLeaf, alive)
-               : camera_rows_f32_rows<false>(c, x0, y0, z0, rows_y, rows_z, alive);
+  // first: the leaf is 4 voxels wide and every voxel still alive.
+  int camera_rows_f32(int c, int x0, int y0, int z0, int rows_y, int rows_z, bool first,
+                      std::uint32_t* alive) {
+    // Whole leaves (the common case) with the row counts as constants, and
+    // for the first camera no liveness to load or test.
+    if (rows_y == kLeaf && rows_z == kLeaf) {
+      return first ? camera_rows_f32_rows<true, true>(c, x0, y0, z0, kLeaf, kLeaf, alive)
+                   : camera_rows_f32_rows<true, false>(c, x0, y0, z0, kLeaf, kLeaf, alive);
+    }
+    return camera_rows_f32_rows<false, false>(c, x0, y0, z0, rows_y, rows_z, alive);
   }
 
-  template <bool kWhole>
+  template <bool kWhole, bool kAllAlive>
   int camera_rows_f32_rows(int c, int x0, int y0, int z0, int rows_y_any, int rows_z_any,
                            std::uint32_t* alive) {
     const int rows_y = kWhole ? kLeaf : rows_y_any, rows_z = kWhole ? kLeaf : rows_z_any;
@@ -994,8 +1003,8 @@ class Traversal {
       for (int j = 0; j < rows_y; j += 2) {
         const int r0 = j + rows_y * k;
         const bool two = j + 1 < rows_y;
-        const std::uint32_t live = alive[r0] | (two ? alive[r0 + 1] << 4 : 0U);
-        if (live == 0) continue;
+        const std::uint32_t live = kAllAlive ? 0xFFU : alive[r0] | (two ? alive[r0 + 1] << 4 : 0U);
+        if (!kAllAlive && live == 0) continue;
         const int q = 2 * j + k;  // 4 * (j / 2) + k
         const __m256 U = _mm256_add_ps(_mm256_broadcast_ss(base[0] + q), lk.lu);
         const __m256 V = _mm256_add_ps(_mm256_broadcast_ss(base[1] + q), lk.lv);
