@@ -756,8 +756,16 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
   const auto reach2 = static_cast<float>(body_.reach * body_.reach);
   tmp_ids_.clear();
   hand_skin_.clear();  // skin positions of the candidates
+  const Point3f hcf = cur_.head_centre.cast<float>();
+  const auto head2 = static_cast<float>(body_.head_radius * body_.head_radius);
   for (std::size_t c = 0; c < comps_.count(); ++c) {
     if (static_cast<int>(c) == face_comp_) continue;
+    if (options_.hands_outside_head) {
+      Point3f cs = Point3f::Zero();
+      for (std::uint32_t m : comps_.component(c)) cs += skin_pts_[m];
+      cs /= static_cast<float>(comps_.size(c));
+      if ((cs - hcf).squaredNorm() < head2) continue;
+    }
     for (std::uint32_t m : comps_.component(c)) {
       if ((skin_pts_[m] - bf).squaredNorm() <= reach2) hand_skin_.push_back(m);
     }

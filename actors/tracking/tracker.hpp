@@ -85,6 +85,9 @@ struct TrackerOptions {
   // the refine frames: of candidate pairs (arm 0.15-0.23, forearm 0.12-0.22
   // of L_stat), the one whose elbow circles hold the most limb voxels on
   // frames with two distinct hands. Off: arm_ratio and hand_to_elbow_ratio.
+  // Skin components centred inside the head sphere are pieces of the face
+  // (split by visibility), not hands.
+  bool hands_outside_head = true;
   bool measure_arms = true;
   bool measure_arms_colliding = true;  // also on frames whose two forearms touch
 

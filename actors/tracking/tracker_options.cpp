@@ -46,6 +46,7 @@ constexpr Named kFields[] = {
     {"elbow_candidates", &TrackerOptions::elbow_candidates},
     {"elbow_outward_weight", &TrackerOptions::elbow_outward_weight},
     {"arm_swap_margin", &TrackerOptions::arm_swap_margin},
+    {"hands_outside_head", &TrackerOptions::hands_outside_head},
     {"measure_arms", &TrackerOptions::measure_arms},
     {"measure_arms_colliding", &TrackerOptions::measure_arms_colliding},
     {"hip_prior_weight", &TrackerOptions::hip_prior_weight},

@@ -274,6 +274,58 @@ TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
   expect_tracked_well(rs, truth, 25, 70);
 }
 
+// Runs KeepsAHiddenHandAndFindsItAgain's motion with a separate piece of
+// skin inside the head (as a face split by visibility leaves) while the
+// right hand is gloved.
+std::vector<PoseResult> run_with_face_piece(const TrackerOptions& o, std::vector<BodyPose>& truth) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker(o);
+  std::vector<PoseResult> rs;
+  Frame f;
+  for (int i = 0; i < 40; ++i) {
+    PuppetParams p;
+    p.arm_abduction = {ramp(i, 5, 35, 0.2, 0.9), 0.2};
+    VoxeliseOptions vox;
+    const bool hidden = i >= 10 && i < 20;
+    vox.skin_hand_r = !hidden;
+    const BodyPose pose = puppet_pose(p);
+    voxelise_body(pose, g, f.sets, vox);
+    if (hidden) {
+      // 2 x 2 x 2 skin voxels behind the head's centre, apart from the face.
+      const Eigen::Vector3d c = pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] +
+                                Eigen::Vector3d(-0.05, 0, 0.05);
+      Eigen::Vector3i v;
+      EXPECT_TRUE(g.locate(c, &v));
+      for (int k = 0; k < 8; ++k) {
+        f.sets.skin.push_back(g.index(v.x() + (k & 1), v.y() + ((k >> 1) & 1), v.z() + (k >> 2)));
+      }
+      std::sort(f.sets.skin.begin(), f.sets.skin.end());
+      f.sets.skin.erase(std::unique(f.sets.skin.begin(), f.sets.skin.end()), f.sets.skin.end());
+    }
+    rs.push_back(tracker.update(f.input(g, i)));
+    truth.push_back(pose);
+  }
+  return rs;
+}
+
+TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
+  std::vector<BodyPose> truth;
+  const auto rs = run_with_face_piece({}, truth);
+  EXPECT_EQ(rs[15].hands, HandsCase::kOne);
+  for (int i = 10; i < 20; ++i) {
+    EXPECT_LT(joint_error(rs[static_cast<std::size_t>(i)], truth[static_cast<std::size_t>(i)],
+                          idx(Joint::kHandR)),
+              0.1)
+        << "frame " << i;
+  }
+  // Without the test the piece is the second hand.
+  TrackerOptions o;
+  o.hands_outside_head = false;
+  std::vector<BodyPose> truth_off;
+  const auto ro = run_with_face_piece(o, truth_off);
+  EXPECT_GT(joint_error(ro[15], truth_off[15], idx(Joint::kHandR)), 0.2);
+}
+
 TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker;
