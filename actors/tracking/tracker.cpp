@@ -607,15 +607,23 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   // holding the top of the shoulders or a raised arm leans its axis towards
   // them): the face direction, orthogonalised to it, would spin.
   if (axis.dot(ref) < std::cos(options_.head_axis_max_step)) axis = ref;
+  // The neck slab and the crown lie within this of C: one pass over the
+  // active voxels gathers both.
+  const double r0 = body_.head_radius;
+  const double r1 = r0 + options_.neck_slab_ratio * body_.stature;
+  const double rad = options_.neck_radius_ratio * body_.stature;
+  const double crown_reach = 1.5 * r0;
+  const double crown_side = 0.5 * r0;
+  if (options_.head_axis_from_neck || options_.head_top_below_hull_ratio >= 0) {
+    const double near = std::max(options_.head_axis_from_neck ? std::hypot(r1, rad) : 0.0,
+                                 std::hypot(crown_reach, crown_side));
+    gather_sphere(c, 1.01 * near, near_head_);
+  }
   if (options_.head_axis_from_neck) {
     // The neck slab below the sphere, around the reference axis.
-    const double r0 = body_.head_radius;
-    const double r1 = r0 + options_.neck_slab_ratio * body_.stature;
-    const double rad = options_.neck_radius_ratio * body_.stature;
     Vec3 sum = Vec3::Zero();
     int n = 0;
-    for (std::size_t k = 0; k < pts_.size(); ++k) {
-      if (active_[k] == 0) continue;
+    for (std::uint32_t k : near_head_) {
       const Vec3 d = pts_[k].cast<double>() - c;
       const double along = -d.dot(ref);
       if (along < r0 || along > r1) continue;
@@ -638,14 +646,14 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   if (options_.head_top_below_hull_ratio >= 0) {
     // The crown: the highest active voxel along the axis near it, in a
     // sphere larger than the head's (a long head pokes out of R_head).
-    const double reach = 1.5 * body_.head_radius;
-    const double side = 0.5 * body_.head_radius;
     double top = 0;
-    for (std::size_t k = 0; k < pts_.size(); ++k) {
-      if (active_[k] == 0) continue;
+    for (std::uint32_t k : near_head_) {
       const Vec3 d = pts_[k].cast<double>() - c;
       const double along = d.dot(axis);
-      if (along <= top || along > reach || (d - along * axis).squaredNorm() > side * side) continue;
+      if (along <= top || along > crown_reach ||
+          (d - along * axis).squaredNorm() > crown_side * crown_side) {
+        continue;
+      }
       top = along;
     }
     const double half_voxel = 0.5 * grid_.voxel_size().z();

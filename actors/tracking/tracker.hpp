@@ -350,6 +350,7 @@ class Tracker {
   Components comps_;
   std::vector<std::uint32_t> tmp_ids_;
   std::vector<std::uint32_t> set_a_, set_b_, set_c_, set_d_, set_e_;
+  std::vector<std::uint32_t> near_head_;  // active voxels about the head sphere (axis, crown)
   mutable std::vector<Point3f> tmp_pts_;
   std::vector<std::uint8_t> used_;
   Occupancy limb_occ_;  // hull voxels left after the head and torso fits (elbow search)

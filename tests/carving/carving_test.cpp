@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <random>
 
 namespace hullcap {
@@ -239,12 +240,29 @@ TEST(CpuCarver, CostFollowsTheSurfaceNotTheVolume) {
   EXPECT_LT(s.exact_tests, s.leaf_tests / 100 + 10);
 }
 
+// Every kernel (portable, AVX2 where the CPU has it) at each thread count
+// carves what gold carves.
+void expect_every_kernel_matches_gold(const Rig& rig, const std::vector<cv::Mat>& masks,
+                                      CarveOptions o, std::initializer_list<int> thread_counts) {
+  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
+  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
+  Occupancy want;
+  GoldCarver(o).carve(rig, masks, want);
+  for (const CpuKernel k : kernels) {
+    for (const int threads : thread_counts) {
+      o.threads = threads;
+      CpuCarver carver(o, k);
+      Occupancy got;
+      carver.carve(rig, masks, got);
+      EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
+    }
+  }
+}
+
 // Ten random boxes and rigs from seed: every kernel (portable, AVX2 where
 // the CPU has it), on one thread and on the TBB arena, against gold. Some
 // grids are a multiple of 64 wide (words owned by one work item), most not.
 void expect_random_rigs_match_gold(unsigned seed, bool undistorted) {
-  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
-  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> dim(5, 70);
   std::uniform_int_distribution<int> cams(1, 5);
@@ -259,17 +277,7 @@ void expect_random_rigs_match_gold(unsigned seed, bool undistorted) {
     const auto masks = testing::random_masks(rig, rng);
     CarveOptions o;
     o.grid = grid;
-    Occupancy want;
-    GoldCarver(o).carve(rig, masks, want);
-    for (const CpuKernel k : kernels) {
-      for (const int threads : {0, 1, 2}) {
-        o.threads = threads;
-        CpuCarver carver(o, k);
-        Occupancy got;
-        carver.carve(rig, masks, got);
-        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
-      }
-    }
+    expect_every_kernel_matches_gold(rig, masks, o, {0, 1, 2});
   }
 }
 
@@ -321,8 +329,6 @@ TEST(CpuCarver, UndistortedRigsMatchGold) { expect_random_rigs_match_gold(123, t
 // whole cube, on random undistorted rigs and masks, and the bench's ring rig
 // and person, against gold.
 TEST(CpuCarver, WholeCubicNodesMatchGold) {
-  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
-  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
   std::mt19937 rng(77);
   for (int trial = 0; trial < 6; ++trial) {
     SCOPED_TRACE("trial " + std::to_string(trial));
@@ -334,17 +340,7 @@ TEST(CpuCarver, WholeCubicNodesMatchGold) {
                                       : render_capsule_masks(rig, standing_person());
     CarveOptions o;
     o.grid = trial % 2 == 0 ? grid : GridSpec::default_volume(n);
-    Occupancy want;
-    GoldCarver(o).carve(rig, masks, want);
-    for (const CpuKernel k : kernels) {
-      for (const int threads : {1, 2}) {
-        o.threads = threads;
-        CpuCarver carver(o, k);
-        Occupancy got;
-        carver.carve(rig, masks, got);
-        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
-      }
-    }
+    expect_every_kernel_matches_gold(rig, masks, o, {1, 2});
   }
 }
 
@@ -353,8 +349,6 @@ TEST(CpuCarver, WholeCubicNodesMatchGold) {
 // as and wider than a word, and a grid narrower than its roots) or single
 // roots (words OR-ed atomically), against gold.
 TEST(CpuCarver, WorkItemsOfEveryShapeMatchGold) {
-  std::vector<CpuKernel> kernels = {CpuKernel::kPortable};
-  if (CpuCarver::avx2_available()) kernels.push_back(CpuKernel::kAvx2);
   std::mt19937 rng(41);
   const int shapes[][3] = {
       {128, 40, 36}, {192, 48, 40}, {256, 24, 20}, {64, 300, 8}, {100, 90, 30}};
@@ -366,17 +360,7 @@ TEST(CpuCarver, WorkItemsOfEveryShapeMatchGold) {
     const auto masks = testing::random_masks(rig, rng);
     CarveOptions o;
     o.grid = grid;
-    Occupancy want;
-    GoldCarver(o).carve(rig, masks, want);
-    for (const CpuKernel k : kernels) {
-      for (const int threads : {1, 2, 4}) {
-        o.threads = threads;
-        CpuCarver carver(o, k);
-        Occupancy got;
-        carver.carve(rig, masks, got);
-        EXPECT_TRUE(got == want) << "kernel " << static_cast<int>(k) << " threads " << threads;
-      }
-    }
+    expect_every_kernel_matches_gold(rig, masks, o, {1, 2, 4});
   }
 }
 

@@ -252,32 +252,11 @@ TEST(Tracker, FollowsJoinedHands) {
   expect_tracked_well(rs, truth, 30, 100);
 }
 
-TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
-  const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker;
-  std::vector<PoseResult> rs;
-  std::vector<BodyPose> truth;
-  Frame f;
-  for (int i = 0; i < 40; ++i) {
-    PuppetParams p;
-    p.arm_abduction = {ramp(i, 5, 35, 0.2, 0.9), 0.2};
-    VoxeliseOptions vox;
-    vox.skin_hand_r = !(i >= 10 && i < 20);  // gloved for a third of a second
-    const BodyPose pose = puppet_pose(p);
-    voxelise_body(pose, g, f.sets, vox);
-    rs.push_back(tracker.update(f.input(g, i)));
-    truth.push_back(pose);
-  }
-  EXPECT_EQ(rs[15].hands, HandsCase::kOne);
-  EXPECT_TRUE(rs[15].tracked[static_cast<std::size_t>(idx(Joint::kHandR))]);
-  EXPECT_EQ(rs[30].hands, HandsCase::kTwoDistinct);
-  expect_tracked_well(rs, truth, 25, 70);
-}
-
-// Runs KeepsAHiddenHandAndFindsItAgain's motion with a separate piece of
-// skin inside the head (as a face split by visibility leaves) while the
-// right hand is gloved.
-std::vector<PoseResult> run_with_face_piece(const TrackerOptions& o, std::vector<BodyPose>& truth) {
+// The left arm rises sideways while the right hand is gloved for a third of
+// a second (frames 10-19); with face_piece, a separate piece of skin lies
+// inside the head meanwhile (as a face split by visibility leaves).
+std::vector<PoseResult> run_hidden_hand(const TrackerOptions& o, bool face_piece,
+                                        std::vector<BodyPose>& truth) {
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker(o);
   std::vector<PoseResult> rs;
@@ -290,7 +269,7 @@ std::vector<PoseResult> run_with_face_piece(const TrackerOptions& o, std::vector
     vox.skin_hand_r = !hidden;
     const BodyPose pose = puppet_pose(p);
     voxelise_body(pose, g, f.sets, vox);
-    if (hidden) {
+    if (face_piece && hidden) {
       // 2 x 2 x 2 skin voxels behind the head's centre, apart from the face.
       const Eigen::Vector3d c = pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] +
                                 Eigen::Vector3d(-0.05, 0, 0.05);
@@ -308,9 +287,18 @@ std::vector<PoseResult> run_with_face_piece(const TrackerOptions& o, std::vector
   return rs;
 }
 
+TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
+  std::vector<BodyPose> truth;
+  const auto rs = run_hidden_hand({}, false, truth);
+  EXPECT_EQ(rs[15].hands, HandsCase::kOne);
+  EXPECT_TRUE(rs[15].tracked[static_cast<std::size_t>(idx(Joint::kHandR))]);
+  EXPECT_EQ(rs[30].hands, HandsCase::kTwoDistinct);
+  expect_tracked_well(rs, truth, 25, 70);
+}
+
 TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
   std::vector<BodyPose> truth;
-  const auto rs = run_with_face_piece({}, truth);
+  const auto rs = run_hidden_hand({}, true, truth);
   EXPECT_EQ(rs[15].hands, HandsCase::kOne);
   for (int i = 10; i < 20; ++i) {
     EXPECT_LT(joint_error(rs[static_cast<std::size_t>(i)], truth[static_cast<std::size_t>(i)],
@@ -322,7 +310,7 @@ TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
   TrackerOptions o;
   o.hands_outside_head = false;
   std::vector<BodyPose> truth_off;
-  const auto ro = run_with_face_piece(o, truth_off);
+  const auto ro = run_hidden_hand(o, true, truth_off);
   EXPECT_GT(joint_error(ro[15], truth_off[15], idx(Joint::kHandR)), 0.2);
 }
 
