@@ -3,17 +3,90 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define HULLCAP_VISIBILITY_AVX2 1
+#endif
+
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace hullcap {
 
 namespace {
 
-constexpr std::uint64_t kEmptyPixel = ~std::uint64_t{0};
+// An empty item-buffer pixel. A key is (depth bits << 32) | id with a depth
+// that is a positive float (finite or +inf), so every key is below 2^63 and
+// below this value, and keys order the same as signed or unsigned integers
+// (the AVX2 splat compares them as signed).
+constexpr std::uint64_t kEmptyPixel = std::uint64_t{0x7fffffffffffffff};
 constexpr std::int32_t kNoPixel = -1;
+// Words after an item buffer's last pixel: the AVX2 splat reads and writes
+// back 4 pixels from a footprint row's first, past the row's end.
+constexpr std::size_t kBufferPad = 4;
+
+// seen[c][s]: what camera c says of surface voxel s.
+constexpr std::uint8_t kUnseen = 0;
+constexpr std::uint8_t kSeen = 1;         // seen; on skin (or no skin masks)
+constexpr std::uint8_t kSeenNotSkin = 3;  // seen; not on skin, so s is not a skin voxel
+
+// One surface voxel's square in one item buffer: rows y0..y1, columns x0..x1
+// (inside the buffer, not empty), and its (depth, id) key.
+struct Footprint {
+  std::int32_t x0, x1, y0, y1;
+  std::uint64_t key;
+};
+constexpr std::size_t kFootprintBatch = 256;
+
+void splat_portable(const Footprint* f, std::size_t n, std::uint64_t* buf, int bw) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const Footprint fp = f[i];
+    std::uint64_t* row = buf + static_cast<std::ptrdiff_t>(fp.y0) * bw + fp.x0;
+    const int w = fp.x1 - fp.x0 + 1;
+    for (int y = fp.y0; y <= fp.y1; ++y, row += bw) {
+      for (int x = 0; x < w; ++x) row[x] = std::min(row[x], fp.key);
+    }
+  }
+}
+
+#if defined(HULLCAP_VISIBILITY_AVX2)
+// The same minimum, 4 pixels of a footprint row per instruction: lanes past
+// the footprint keep the value read (the buffer has kBufferPad spare words).
+[[gnu::target("avx2")]] void splat_avx2(const Footprint* f, std::size_t n, std::uint64_t* buf,
+                                        int bw) {
+  const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Footprint fp = f[i];
+    const __m256i key = _mm256_set1_epi64x(static_cast<long long>(fp.key));
+    const int rows = fp.y1 - fp.y0 + 1;
+    std::uint64_t* col = buf + static_cast<std::ptrdiff_t>(fp.y0) * bw + fp.x0;
+    for (int left = fp.x1 - fp.x0 + 1; left > 0; left -= 4, col += 4) {
+      const __m256i in = _mm256_cmpgt_epi64(_mm256_set1_epi64x(left), lane);
+      std::uint64_t* p = col;
+      for (int y = 0; y < rows; ++y, p += bw) {
+        const __m256i old = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+        const __m256i take = _mm256_and_si256(_mm256_cmpgt_epi64(old, key), in);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), _mm256_blendv_epi8(old, key, take));
+      }
+    }
+  }
+}
+#endif
+
+using SplatFn = void (*)(const Footprint*, std::size_t, std::uint64_t*, int);
+
+SplatFn choose_splat(bool portable) {
+#if defined(HULLCAP_VISIBILITY_AVX2)
+  static const bool have_avx2 = __builtin_cpu_supports("avx2");
+  if (have_avx2 && !portable) return splat_avx2;
+#endif
+  (void)portable;
+  return splat_portable;
+}
 
 void check_skin_masks(const Rig& rig, const std::vector<cv::Mat>& skin_masks) {
   if (skin_masks.empty()) return;
@@ -39,20 +112,31 @@ void check_skin_masks(const Rig& rig, const std::vector<cv::Mat>& skin_masks) {
 
 struct CpuVisibility::Impl {
   std::unique_ptr<tbb::task_arena> arena;
+  SplatFn splat = splat_portable;
   std::vector<Eigen::Vector3d> centres;            // of the surface voxels, world metres
   std::vector<std::vector<std::uint64_t>> buffer;  // per camera: (depth bits << 32) | surface id
   std::vector<cv::Size> buffer_size;               // per camera: item-buffer size, pixels
-  std::vector<std::vector<std::uint8_t>> seen;     // per camera, per surface voxel
+  std::vector<std::vector<std::uint8_t>> seen;     // per camera, per surface voxel: kUnseen..
   std::vector<std::vector<std::int32_t>> pixel;    // per camera, per surface voxel: v * w + u
+  std::vector<std::uint8_t> state;                 // per surface voxel: OR of seen over cameras
 };
 
-CpuVisibility::CpuVisibility(const VisibilityOptions& options)
+CpuVisibility::CpuVisibility(const VisibilityOptions& options, bool portable)
     : options_(options), impl_(std::make_unique<Impl>()) {
   options_.check();
   if (options_.threads > 0) impl_->arena = std::make_unique<tbb::task_arena>(options_.threads);
+  impl_->splat = choose_splat(portable);
 }
 
 CpuVisibility::~CpuVisibility() = default;
+
+bool CpuVisibility::uses_avx2() const {
+#if defined(HULLCAP_VISIBILITY_AVX2)
+  return impl_->splat == splat_avx2;
+#else
+  return false;
+#endif
+}
 
 void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
                             const std::vector<cv::Mat>& skin_masks, ReconstructionSets& out) {
@@ -61,10 +145,11 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
   const auto ncam = static_cast<std::size_t>(rig.size());
   out.grid = g;
   out.hull = hull;
-  out.surface = surface_voxels(hull);
+  surface_voxels(hull, out.surface);
   out.visible.clear();
   out.skin.clear();
-  out.seen_by.assign(ncam, {});
+  out.seen_by.resize(ncam);
+  for (auto& s : out.seen_by) s.clear();
   out.empty = out.surface.empty();
   if (out.empty) return;
 
@@ -78,6 +163,11 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
   m.pixel.resize(ncam);
   const double diagonal = g.voxel_size().norm();
   const int ds = options_.downsample;
+  // x / ds and x * (1 / ds) are the same double when ds is a power of two
+  // (both the correctly rounded x 2^-k).
+  const bool ds_pow2 = std::has_single_bit(static_cast<unsigned>(ds));
+  const double inv_ds = 1.0 / ds, ds_d = ds;
+  const bool with_skin = !skin_masks.empty();
 
   auto render = [&](std::size_t c) {
     const Camera& cam = rig.cameras[c];
@@ -86,12 +176,13 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
     // Buffers stay allocated and empty between frames: only the rectangle
     // written is read back and cleared, not the whole image.
     if (m.buffer_size[c] != cv::Size(bw, bh)) {
-      buf.assign(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh), kEmptyPixel);
+      buf.assign(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh) + kBufferPad,
+                 kEmptyPixel);
       m.buffer_size[c] = cv::Size(bw, bh);
     }
     int rx0 = bw, ry0 = bh, rx1 = -1, ry1 = -1;
     auto& seen = m.seen[c];
-    seen.assign(ns, 0);
+    seen.assign(ns, kUnseen);
     auto& pix = m.pixel[c];
     pix.resize(ns);
     const Eigen::Matrix3d& R = cam.R;
@@ -99,46 +190,87 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
                  cy = cam.K(1, 2);
     const bool distorted = cam.has_distortion();
     const double half = 0.5 * options_.footprint_scale * diagonal;
-    for (std::size_t s = 0; s < ns; ++s) {
-      const Eigen::Vector3d p = R * m.centres[s] + cam.t;
-      pix[s] = kNoPixel;
-      if (p.z() <= 1e-9) continue;
-      Eigen::Vector2d n(p.x() / p.z(), p.y() / p.z());
-      if (distorted) n = cam.distort(n);
-      const double u = fx * n.x() + skew * n.y() + cx;
-      const double v = fy * n.y() + cy;
-      if (!std::isfinite(u) || !std::isfinite(v)) continue;
-      const double fu = std::floor(u + 0.5), fv = std::floor(v + 0.5);
-      if (fu >= 0 && fv >= 0 && fu < cam.width && fv < cam.height) {
-        pix[s] = static_cast<std::int32_t>(fv) * cam.width + static_cast<std::int32_t>(fu);
-      }
-      // Square footprint in item-buffer pixels (centres at integers).
-      const double ub = (u + 0.5) / ds - 0.5, vb = (v + 0.5) / ds - 0.5;
-      const double ru = half * fx / (p.z() * ds), rv = half * fy / (p.z() * ds);
-      const double x0 = std::max(0.0, std::floor(ub - ru + 0.5));
-      const double x1 = std::min(bw - 1.0, std::floor(ub + ru + 0.5));
-      const double y0 = std::max(0.0, std::floor(vb - rv + 0.5));
-      const double y1 = std::min(bh - 1.0, std::floor(vb + rv + 0.5));
-      if (x0 > x1 || y0 > y1) continue;
-      rx0 = std::min(rx0, static_cast<int>(x0));
-      rx1 = std::max(rx1, static_cast<int>(x1));
-      ry0 = std::min(ry0, static_cast<int>(y0));
-      ry1 = std::max(ry1, static_cast<int>(y1));
-      const auto depth = std::bit_cast<std::uint32_t>(static_cast<float>(p.z()));
-      const std::uint64_t key = (std::uint64_t{depth} << 32) | static_cast<std::uint64_t>(s);
-      for (int y = static_cast<int>(y0); y <= static_cast<int>(y1); ++y) {
-        std::uint64_t* row = &buf[static_cast<std::size_t>(y) * static_cast<std::size_t>(bw)];
-        for (int x = static_cast<int>(x0); x <= static_cast<int>(x1); ++x) {
-          row[x] = std::min(row[x], key);
+    // half * fx / (z ds) evaluates (half * fx) first: the same product once.
+    const double half_fx = half * fx, half_fy = half * fy;
+    const double width = cam.width, height = cam.height;
+    const double bw_d = bw, last_x = bw - 1.0, bh_d = bh, last_y = bh - 1.0;
+    std::array<Footprint, kFootprintBatch> batch;
+    std::size_t nb = 0;
+    // The voxel loop with the lens model and the downsampling's division
+    // chosen outside it.
+    auto project = [&](auto distorted_c, auto pow2_c) {
+      constexpr bool kDistorted = decltype(distorted_c)::value;
+      constexpr bool kPow2 = decltype(pow2_c)::value;
+      for (std::size_t s = 0; s < ns; ++s) {
+        const Eigen::Vector3d p = R * m.centres[s] + cam.t;
+        pix[s] = kNoPixel;
+        if (p.z() <= 1e-9) continue;
+        Eigen::Vector2d n(p.x() / p.z(), p.y() / p.z());
+        if constexpr (kDistorted) n = cam.distort(n);
+        const double u = fx * n.x() + skew * n.y() + cx;
+        const double v = fy * n.y() + cy;
+        if (!std::isfinite(u) || !std::isfinite(v)) continue;
+        // Round half up: floor(a) is in [0, n) iff a is, and is then (int) a.
+        const double au = u + 0.5, av = v + 0.5;
+        if (au >= 0 && av >= 0 && au < width && av < height) {
+          pix[s] = static_cast<std::int32_t>(av) * cam.width + static_cast<std::int32_t>(au);
+        }
+        // Square footprint in item-buffer pixels (centres at integers):
+        // columns max(0, floor(lo)) .. min(bw - 1, floor(hi)) without floor
+        // (floor(lo) <= 0 iff lo < 1, floor(hi) < bw - 1 iff hi < bw - 1,
+        // both empty when lo >= bw or hi < 0; a NaN takes the clamp, as
+        // std::max / std::min with it second do).
+        const double ub = (kPow2 ? au * inv_ds : au / ds_d) - 0.5;
+        const double vb = (kPow2 ? av * inv_ds : av / ds_d) - 0.5;
+        const double zds = p.z() * ds_d;
+        const double ru = half_fx / zds, rv = half_fy / zds;
+        const double xlo = ub - ru + 0.5, xhi = ub + ru + 0.5;
+        const double ylo = vb - rv + 0.5, yhi = vb + rv + 0.5;
+        if (xlo >= bw_d || xhi < 0 || ylo >= bh_d || yhi < 0) continue;
+        const int x0 = xlo >= 1 ? static_cast<int>(xlo) : 0;
+        const int x1 = xhi < last_x ? static_cast<int>(xhi) : bw - 1;
+        const int y0 = ylo >= 1 ? static_cast<int>(ylo) : 0;
+        const int y1 = yhi < last_y ? static_cast<int>(yhi) : bh - 1;
+        if (x0 > x1 || y0 > y1) continue;
+        rx0 = std::min(rx0, x0);
+        rx1 = std::max(rx1, x1);
+        ry0 = std::min(ry0, y0);
+        ry1 = std::max(ry1, y1);
+        const auto depth = std::bit_cast<std::uint32_t>(static_cast<float>(p.z()));
+        const std::uint64_t key = (std::uint64_t{depth} << 32) | static_cast<std::uint64_t>(s);
+        batch[nb++] = Footprint{x0, x1, y0, y1, key};
+        if (nb == kFootprintBatch) {
+          m.splat(batch.data(), nb, buf.data(), bw);
+          nb = 0;
         }
       }
+    };
+    using Yes = std::true_type;
+    using No = std::false_type;
+    if (distorted) {
+      ds_pow2 ? project(Yes{}, Yes{}) : project(Yes{}, No{});
+    } else {
+      ds_pow2 ? project(No{}, Yes{}) : project(No{}, No{});
     }
+    m.splat(batch.data(), nb, buf.data(), bw);
     for (int y = ry0; y <= ry1; ++y) {
       std::uint64_t* row = &buf[static_cast<std::size_t>(y) * static_cast<std::size_t>(bw)];
       for (int x = rx0; x <= rx1; ++x) {
         const std::uint64_t key = row[x];
-        if (key != kEmptyPixel) seen[key & 0xffffffffU] = 1;
+        if (key != kEmptyPixel) seen[key & 0xffffffffU] = kSeen;
         row[x] = kEmptyPixel;
+      }
+    }
+    // This camera's visible voxels, ascending, and whether each lies on skin.
+    auto& seen_by = out.seen_by[c];
+    const cv::Mat* skin = with_skin ? &skin_masks[c] : nullptr;
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (seen[s] == kUnseen) continue;
+      seen_by.push_back(out.surface[s]);
+      if (skin != nullptr) {
+        const std::int32_t p = pix[s];
+        const int w = cam.width;
+        if (p == kNoPixel || skin->at<std::uint8_t>(p / w, p % w) == 0) seen[s] = kSeenNotSkin;
       }
     }
   };
@@ -149,23 +281,18 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
     run();
   }
 
-  const bool with_skin = !skin_masks.empty();
+  // Visible: seen by some camera; skin: and on skin in every camera that sees it.
+  m.state.assign(ns, kUnseen);
+  for (std::size_t c = 0; c < ncam; ++c) {
+    const std::uint8_t* seen = m.seen[c].data();
+    std::uint8_t* state = m.state.data();
+    for (std::size_t s = 0; s < ns; ++s) state[s] |= seen[s];
+  }
   for (std::size_t s = 0; s < ns; ++s) {
-    bool any = false;
-    bool skin = true;
-    for (std::size_t c = 0; c < ncam; ++c) {
-      if (m.seen[c][s] == 0) continue;
-      any = true;
-      out.seen_by[c].push_back(out.surface[s]);
-      if (with_skin) {
-        const std::int32_t p = m.pixel[c][s];
-        const int w = rig.cameras[c].width;
-        skin = skin && p != kNoPixel && skin_masks[c].at<std::uint8_t>(p / w, p % w) != 0;
-      }
-    }
-    if (!any) continue;
+    const std::uint8_t st = m.state[s];
+    if (st == kUnseen) continue;
     out.visible.push_back(out.surface[s]);
-    if (with_skin && skin) out.skin.push_back(out.surface[s]);
+    if (with_skin && st == kSeen) out.skin.push_back(out.surface[s]);
   }
 }
 

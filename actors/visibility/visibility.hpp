@@ -68,6 +68,8 @@ class Visibility {
 
 // Occupied voxels with fewer than 26 occupied neighbours, ascending.
 std::vector<std::uint32_t> surface_voxels(const Occupancy& hull);
+// The same into out (replaced; its capacity is reused).
+void surface_voxels(const Occupancy& hull, std::vector<std::uint32_t>& out);
 
 VisibilityBackend parse_visibility_backend(const std::string& name);  // "cpu" | "egl"; throws Error
 std::string to_string(VisibilityBackend backend);

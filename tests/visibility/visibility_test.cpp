@@ -2,37 +2,22 @@
 #include "actors/visibility/visibility.hpp"
 #include "actors/carving/carver.hpp"
 #include "actors/carving/synthetic.hpp"
+#include "actors/visibility/cpu_visibility.hpp"
+#include "tests/carving/random_scenes.hpp"
+#include "tests/visibility/visibility_reference.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <random>
+#include <string>
+#include <tuple>
+#include <utility>
 
 namespace hullcap {
 namespace {
 
-std::vector<std::uint32_t> surface_brute_force(const Occupancy& o) {
-  const GridSpec& g = o.spec();
-  std::vector<std::uint32_t> out;
-  for (int z = 0; z < g.nz; ++z) {
-    for (int y = 0; y < g.ny; ++y) {
-      for (int x = 0; x < g.nx; ++x) {
-        if (!o.get(x, y, z)) continue;
-        int n = 0;
-        for (int dz = -1; dz <= 1; ++dz) {
-          for (int dy = -1; dy <= 1; ++dy) {
-            for (int dx = -1; dx <= 1; ++dx) {
-              if ((dx | dy | dz) == 0) continue;
-              if (g.inside(x + dx, y + dy, z + dz) && o.get(x + dx, y + dy, z + dz)) ++n;
-            }
-          }
-        }
-        if (n < 26) out.push_back(g.index(x, y, z));
-      }
-    }
-  }
-  return out;
-}
+using testing::surface_brute_force;
 
 TEST(SurfaceVoxels, SolidBoxKeepsItsShell) {
   const GridSpec g = GridSpec::default_volume(20);
@@ -273,6 +258,123 @@ TEST(Visibility, StandingPersonHasSkinWhereTheSkinMasksSay) {
       near += (p - (k.a + t * e)).norm() < k.radius + 2 * co.grid.voxel_size().maxCoeff() ? 1 : 0;
     }
     EXPECT_GT(near, 5) << "skin part at " << k.a.transpose();
+  }
+}
+
+void expect_same_sets(const ReconstructionSets& got, const ReconstructionSets& want,
+                      const std::string& what) {
+  EXPECT_EQ(got.empty, want.empty) << what;
+  EXPECT_TRUE(got.grid == want.grid) << what;
+  EXPECT_TRUE(got.hull == want.hull) << what;
+  EXPECT_EQ(got.surface, want.surface) << what;
+  EXPECT_EQ(got.visible, want.visible) << what;
+  EXPECT_EQ(got.skin, want.skin) << what;
+  EXPECT_EQ(got.seen_by, want.seen_by) << what;
+}
+
+// Every kernel (portable, AVX2 where the CPU has it) x threads, each instance
+// reused over the scenes (buffers kept between frames), against the plain
+// reference: the same sets, element for element.
+// Returns the reference's visible and skin voxels summed over the scenes.
+std::pair<std::size_t, std::size_t> expect_every_kernel_matches_reference(
+    const VisibilityOptions& base,
+    const std::vector<std::tuple<Rig, Occupancy, std::vector<cv::Mat>>>& scenes,
+    const std::string& what) {
+  std::vector<ReconstructionSets> want;
+  std::pair<std::size_t, std::size_t> counts{0, 0};
+  for (const auto& [rig, hull, skin] : scenes) {
+    want.push_back(testing::reference_visibility(base, rig, hull, skin));
+    counts.first += want.back().visible.size();
+    counts.second += want.back().skin.size();
+  }
+  for (const bool portable : {true, false}) {
+    for (const int threads : {1, 2}) {
+      VisibilityOptions o = base;
+      o.threads = threads;
+      CpuVisibility vis(o, portable);
+      if (!portable && !vis.uses_avx2()) continue;  // the same kernel as portable
+      ReconstructionSets got;
+      for (std::size_t i = 0; i < scenes.size(); ++i) {
+        const auto& [rig, hull, skin] = scenes[i];
+        vis.compute(rig, hull, skin, got);
+        expect_same_sets(
+            got, want[i],
+            fmt::format("{} scene {} {} threads {} downsample {} footprint {}", what, i,
+                        portable ? "portable" : "avx2", threads, o.downsample, o.footprint_scale));
+      }
+    }
+  }
+  return counts;
+}
+
+TEST(CpuVisibility, StandingPersonMatchesTheReferenceOnEveryKernel) {
+  const Rig rig = ring_rig({});
+  const auto person = standing_person();
+  const auto masks = render_capsule_masks(rig, person);
+  const auto skin = render_capsule_masks(rig, {person[2]});
+  std::vector<std::tuple<Rig, Occupancy, std::vector<cv::Mat>>> scenes;
+  for (const int n : {64, 128}) {
+    CarveOptions co;
+    co.grid = GridSpec::default_volume(n);
+    Occupancy hull;
+    Carver::create(co).value()->carve(rig, masks, hull);
+    scenes.emplace_back(rig, hull, skin);
+    scenes.emplace_back(rig, hull, std::vector<cv::Mat>{});
+  }
+  for (const int ds : {1, 2, 3}) {
+    VisibilityOptions o;
+    o.downsample = ds;
+    const auto [visible, skin_voxels] = expect_every_kernel_matches_reference(o, scenes, "person");
+    EXPECT_GT(visible, 1000U);
+    EXPECT_GT(skin_voxels, 100U);
+  }
+  VisibilityOptions wide;
+  wide.footprint_scale = 3.7;  // footprints wider than 4 pixels at 64^3
+  expect_every_kernel_matches_reference(wide, scenes, "person");
+}
+
+// Random rigs (lens distortion, skew, cameras inside or beside the box, so
+// voxels behind a camera and footprints clipped by the image), random hulls
+// on grids whose rows are and are not whole 64-bit words, random skin masks.
+TEST(CpuVisibility, RandomRigsMatchTheReferenceOnEveryKernel) {
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<double> unit(0, 1);
+  std::vector<std::tuple<Rig, Occupancy, std::vector<cv::Mat>>> scenes;
+  for (const auto& dims : {Eigen::Vector3i(64, 40, 30), Eigen::Vector3i(70, 33, 41),
+                           Eigen::Vector3i(128, 20, 24), Eigen::Vector3i(13, 64, 17)}) {
+    const GridSpec g = GridSpec::box({-1, -1, 0}, {1, 1, 2}, dims.x(), dims.y(), dims.z());
+    for (int trial = 0; trial < 3; ++trial) {
+      Rig rig = testing::random_rig(g, rng, 2 + trial);
+      if (trial == 0) {
+        for (Camera& cam : rig.cameras) cam.dist = {0, 0, 0, 0, 0};
+      }
+      Occupancy hull(g);
+      for (int b = 0; b < 4; ++b) {
+        const Eigen::Vector3d c =
+            g.min + (g.max - g.min).cwiseProduct(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+        const double r = 0.1 + 0.5 * unit(rng);
+        for (std::uint32_t i = 0; i < g.count(); ++i) {
+          if ((g.centre(i) - c).norm() <= r) hull.set(i);
+        }
+      }
+      std::bernoulli_distribution flip(0.02);
+      for (std::uint32_t i = 0; i < g.count(); ++i) {
+        if (flip(rng)) hull.set(i, !hull.get(i));
+      }
+      scenes.emplace_back(rig, hull, testing::random_masks(rig, rng));
+    }
+  }
+  for (const int ds : {1, 2, 3, 8}) {
+    for (const double scale : {0.5, 1.0, 4.0}) {
+      VisibilityOptions o;
+      o.downsample = ds;
+      o.footprint_scale = scale;
+      const auto [visible, skin] = expect_every_kernel_matches_reference(o, scenes, "random");
+      std::printf("downsample %d footprint %.1f: %zu visible, %zu skin voxels\n", ds, scale,
+                  visible, skin);
+      EXPECT_GT(visible, 1000U);
+      EXPECT_GT(skin, 100U);
+    }
   }
 }
 
