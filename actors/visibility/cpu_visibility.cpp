@@ -75,6 +75,115 @@ void splat_portable(const Footprint* f, std::size_t n, std::uint64_t* buf, int b
     }
   }
 }
+
+// A camera's constants for the footprint arithmetic (the scalar loop's).
+struct SquareConstants {
+  double fx, skew, cx, fy, cy;    // K
+  double width, height;           // image, pixels
+  double half_fx, half_fy;        // half the splat's side x focal, metre-pixels
+  double ds, inv_ds;              // downsampling factor and its inverse
+  double bw, last_x, bh, last_y;  // item buffer: size, last column / row
+  int image_width, buffer_width, buffer_height;
+  bool pow2;  // ds is a power of two: x / ds = x * inv_ds
+};
+
+// The scalar loop's footprint arithmetic for an undistorted camera, 4
+// centres per instruction: the same IEEE operations in the same order (no
+// FMA in this function), comparisons for the same branches. px / py / pz: n
+// camera-frame centres (n a multiple of 4; padding has pz = 0), ids first_id
+// on; writes pix[0..n) and the footprints, returns how many; rect: the
+// written rectangle [x0, y0, x1, y1], widened.
+[[gnu::target("avx2")]] std::size_t squares_avx2(const SquareConstants& k, const double* px,
+                                                 const double* py, const double* pz, std::size_t n,
+                                                 std::uint32_t first_id, std::int32_t* pix,
+                                                 Footprint* out, int* rect) {
+  const __m256d near = _mm256_set1_pd(1e-9), half = _mm256_set1_pd(0.5), zero = _mm256_setzero_pd(),
+                one = _mm256_set1_pd(1.0),
+                inf = _mm256_set1_pd(std::numeric_limits<double>::infinity()),
+                sign = _mm256_set1_pd(-0.0);
+  const __m256d fx = _mm256_set1_pd(k.fx), skew = _mm256_set1_pd(k.skew), cx = _mm256_set1_pd(k.cx),
+                fy = _mm256_set1_pd(k.fy), cy = _mm256_set1_pd(k.cy);
+  const __m256d width = _mm256_set1_pd(k.width), height = _mm256_set1_pd(k.height);
+  const __m256d half_fx = _mm256_set1_pd(k.half_fx), half_fy = _mm256_set1_pd(k.half_fy);
+  const __m256d ds = _mm256_set1_pd(k.ds), inv_ds = _mm256_set1_pd(k.inv_ds);
+  const __m256d bw = _mm256_set1_pd(k.bw), last_x = _mm256_set1_pd(k.last_x),
+                bh = _mm256_set1_pd(k.bh), last_y = _mm256_set1_pd(k.last_y);
+  const __m128i image_width = _mm_set1_epi32(k.image_width), no_pixel = _mm_set1_epi32(kNoPixel);
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; i += 4) {
+    const __m256d x = _mm256_loadu_pd(px + i), y = _mm256_loadu_pd(py + i),
+                  z = _mm256_loadu_pd(pz + i);
+    // p.z() <= 1e-9 is skipped; a NaN depth gives a non-finite u below.
+    const __m256d front = _mm256_cmp_pd(z, near, _CMP_GT_OQ);
+    const __m256d nx = _mm256_div_pd(x, z), ny = _mm256_div_pd(y, z);
+    const __m256d u =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(fx, nx), _mm256_mul_pd(skew, ny)), cx);
+    const __m256d v = _mm256_add_pd(_mm256_mul_pd(fy, ny), cy);
+    const __m256d finite = _mm256_and_pd(_mm256_cmp_pd(_mm256_andnot_pd(sign, u), inf, _CMP_LT_OQ),
+                                         _mm256_cmp_pd(_mm256_andnot_pd(sign, v), inf, _CMP_LT_OQ));
+    const __m256d valid = _mm256_and_pd(front, finite);
+    const __m256d au = _mm256_add_pd(u, half), av = _mm256_add_pd(v, half);
+    const __m256d in_image = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(au, zero, _CMP_GE_OQ), _mm256_cmp_pd(av, zero, _CMP_GE_OQ)),
+        _mm256_and_pd(_mm256_cmp_pd(au, width, _CMP_LT_OQ), _mm256_cmp_pd(av, height, _CMP_LT_OQ)));
+    const int pix_bits = _mm256_movemask_pd(_mm256_and_pd(valid, in_image));
+    {
+      // Lanes outside the image are converted too, then replaced.
+      const __m128i iu = _mm256_cvttpd_epi32(_mm256_and_pd(au, in_image));
+      const __m128i iv = _mm256_cvttpd_epi32(_mm256_and_pd(av, in_image));
+      const __m128i at = _mm_add_epi32(_mm_mullo_epi32(iv, image_width), iu);
+      const __m128i lane_bit = _mm_setr_epi32(1, 2, 4, 8);
+      const __m128i take =
+          _mm_cmpeq_epi32(_mm_and_si128(_mm_set1_epi32(pix_bits), lane_bit), lane_bit);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(pix + i), _mm_blendv_epi8(no_pixel, at, take));
+    }
+    const __m256d ub =
+        _mm256_sub_pd(k.pow2 ? _mm256_mul_pd(au, inv_ds) : _mm256_div_pd(au, ds), half);
+    const __m256d vb =
+        _mm256_sub_pd(k.pow2 ? _mm256_mul_pd(av, inv_ds) : _mm256_div_pd(av, ds), half);
+    const __m256d zds = _mm256_mul_pd(z, ds);
+    const __m256d ru = _mm256_div_pd(half_fx, zds), rv = _mm256_div_pd(half_fy, zds);
+    const __m256d xlo = _mm256_add_pd(_mm256_sub_pd(ub, ru), half);
+    const __m256d xhi = _mm256_add_pd(_mm256_add_pd(ub, ru), half);
+    const __m256d ylo = _mm256_add_pd(_mm256_sub_pd(vb, rv), half);
+    const __m256d yhi = _mm256_add_pd(_mm256_add_pd(vb, rv), half);
+    const __m256d off = _mm256_or_pd(
+        _mm256_or_pd(_mm256_cmp_pd(xlo, bw, _CMP_GE_OQ), _mm256_cmp_pd(xhi, zero, _CMP_LT_OQ)),
+        _mm256_or_pd(_mm256_cmp_pd(ylo, bh, _CMP_GE_OQ), _mm256_cmp_pd(yhi, zero, _CMP_LT_OQ)));
+    int bits = _mm256_movemask_pd(_mm256_andnot_pd(off, valid));
+    if (bits == 0) continue;
+    // max(0, floor(lo)) and min(last, floor(hi)) as in the scalar loop.
+    const __m128i x0 =
+        _mm256_cvttpd_epi32(_mm256_blendv_pd(zero, xlo, _mm256_cmp_pd(xlo, one, _CMP_GE_OQ)));
+    const __m128i x1 =
+        _mm256_cvttpd_epi32(_mm256_blendv_pd(last_x, xhi, _mm256_cmp_pd(xhi, last_x, _CMP_LT_OQ)));
+    const __m128i y0 =
+        _mm256_cvttpd_epi32(_mm256_blendv_pd(zero, ylo, _mm256_cmp_pd(ylo, one, _CMP_GE_OQ)));
+    const __m128i y1 =
+        _mm256_cvttpd_epi32(_mm256_blendv_pd(last_y, yhi, _mm256_cmp_pd(yhi, last_y, _CMP_LT_OQ)));
+    const __m128i empty = _mm_or_si128(_mm_cmpgt_epi32(x0, x1), _mm_cmpgt_epi32(y0, y1));
+    bits &= ~_mm_movemask_ps(_mm_castsi128_ps(empty));
+    const __m128i depth = _mm_castps_si128(_mm256_cvtpd_ps(z));
+    alignas(16) std::int32_t lx0[4], lx1[4], ly0[4], ly1[4];
+    alignas(16) std::uint32_t ld[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(lx0), x0);
+    _mm_store_si128(reinterpret_cast<__m128i*>(lx1), x1);
+    _mm_store_si128(reinterpret_cast<__m128i*>(ly0), y0);
+    _mm_store_si128(reinterpret_cast<__m128i*>(ly1), y1);
+    _mm_store_si128(reinterpret_cast<__m128i*>(ld), depth);
+    while (bits != 0) {
+      const int l = std::countr_zero(static_cast<unsigned>(bits));
+      bits &= bits - 1;
+      rect[0] = std::min(rect[0], lx0[l]);
+      rect[1] = std::min(rect[1], ly0[l]);
+      rect[2] = std::max(rect[2], lx1[l]);
+      rect[3] = std::max(rect[3], ly1[l]);
+      const std::uint64_t id = first_id + static_cast<std::uint32_t>(i) + static_cast<unsigned>(l);
+      out[count++] = Footprint{lx0[l], lx1[l], ly0[l], ly1[l], (std::uint64_t{ld[l]} << 32) | id};
+    }
+  }
+  return count;
+}
 #endif
 
 using SplatFn = void (*)(const Footprint*, std::size_t, std::uint64_t*, int);
@@ -113,6 +222,7 @@ void check_skin_masks(const Rig& rig, const std::vector<cv::Mat>& skin_masks) {
 struct CpuVisibility::Impl {
   std::unique_ptr<tbb::task_arena> arena;
   SplatFn splat = splat_portable;
+  bool vector_squares = false;                     // undistorted cameras' squares by squares_avx2
   std::vector<Eigen::Vector3d> centres;            // of the surface voxels, world metres
   std::vector<std::vector<std::uint64_t>> buffer;  // per camera: (depth bits << 32) | surface id
   std::vector<cv::Size> buffer_size;               // per camera: item-buffer size, pixels
@@ -126,6 +236,9 @@ CpuVisibility::CpuVisibility(const VisibilityOptions& options, bool portable)
   options_.check();
   if (options_.threads > 0) impl_->arena = std::make_unique<tbb::task_arena>(options_.threads);
   impl_->splat = choose_splat(portable);
+#if defined(HULLCAP_VISIBILITY_AVX2)
+  impl_->vector_squares = impl_->splat == splat_avx2;
+#endif
 }
 
 CpuVisibility::~CpuVisibility() = default;
@@ -184,7 +297,7 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
     auto& seen = m.seen[c];
     seen.assign(ns, kUnseen);
     auto& pix = m.pixel[c];
-    pix.resize(ns);
+    pix.resize(ns + 4);  // squares_avx2 writes whole groups of 4
     const Eigen::Matrix3d& R = cam.R;
     const double fx = cam.K(0, 0), skew = cam.K(0, 1), cx = cam.K(0, 2), fy = cam.K(1, 1),
                  cy = cam.K(1, 2);
@@ -249,6 +362,35 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
     using No = std::false_type;
     if (distorted) {
       ds_pow2 ? project(Yes{}, Yes{}) : project(Yes{}, No{});
+    } else if (m.vector_squares) {
+#if defined(HULLCAP_VISIBILITY_AVX2)
+      // Centres in the camera frame by the same Eigen expression, then the
+      // rest of the loop 4 centres at a time.
+      const SquareConstants k{fx,      skew,      cx,   fy,     cy,     width,  height,
+                              half_fx, half_fy,   ds_d, inv_ds, bw_d,   last_x, bh_d,
+                              last_y,  cam.width, bw,   bh,     ds_pow2};
+      alignas(32) std::array<double, kFootprintBatch> bx, by, bz;
+      int rect[4] = {rx0, ry0, rx1, ry1};
+      for (std::size_t s0 = 0; s0 < ns; s0 += kFootprintBatch) {
+        const std::size_t n = std::min(kFootprintBatch, ns - s0);
+        for (std::size_t i = 0; i < n; ++i) {
+          const Eigen::Vector3d p = R * m.centres[s0 + i] + cam.t;
+          bx[i] = p.x();
+          by[i] = p.y();
+          bz[i] = p.z();
+        }
+        const std::size_t n4 = (n + 3) & ~std::size_t{3};
+        for (std::size_t i = n; i < n4; ++i) bx[i] = by[i] = bz[i] = 0;  // skipped: z <= 1e-9
+        nb = squares_avx2(k, bx.data(), by.data(), bz.data(), n4, static_cast<std::uint32_t>(s0),
+                          pix.data() + s0, batch.data(), rect);
+        m.splat(batch.data(), nb, buf.data(), bw);
+        nb = 0;
+      }
+      rx0 = rect[0];
+      ry0 = rect[1];
+      rx1 = rect[2];
+      ry1 = rect[3];
+#endif
     } else {
       ds_pow2 ? project(No{}, Yes{}) : project(No{}, No{});
     }
