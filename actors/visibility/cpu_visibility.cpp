@@ -54,8 +54,9 @@ void splat_portable(const Footprint* f, std::size_t n, std::uint64_t* buf, int b
 }
 
 #if defined(HULLCAP_VISIBILITY_AVX2)
-// The same minimum, 4 pixels of a footprint row per instruction: lanes past
-// the footprint keep the value read (the buffer has kBufferPad spare words).
+// The same minimum, 4 pixels of a footprint row per instruction: a masked
+// store writes the lanes where the key is smaller; the load reads up to 3
+// pixels past the footprint (the buffer has kBufferPad spare words).
 [[gnu::target("avx2")]] void splat_avx2(const Footprint* f, std::size_t n, std::uint64_t* buf,
                                         int bw) {
   const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
@@ -64,15 +65,20 @@ void splat_portable(const Footprint* f, std::size_t n, std::uint64_t* buf, int b
     const __m256i key = _mm256_set1_epi64x(static_cast<long long>(fp.key));
     const int rows = fp.y1 - fp.y0 + 1;
     std::uint64_t* col = buf + static_cast<std::ptrdiff_t>(fp.y0) * bw + fp.x0;
-    for (int left = fp.x1 - fp.x0 + 1; left > 0; left -= 4, col += 4) {
+    int left = fp.x1 - fp.x0 + 1;
+    do {
       const __m256i in = _mm256_cmpgt_epi64(_mm256_set1_epi64x(left), lane);
       std::uint64_t* p = col;
-      for (int y = 0; y < rows; ++y, p += bw) {
+      int y = rows;
+      do {
         const __m256i old = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
         const __m256i take = _mm256_and_si256(_mm256_cmpgt_epi64(old, key), in);
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), _mm256_blendv_epi8(old, key, take));
-      }
-    }
+        _mm256_maskstore_epi64(reinterpret_cast<long long*>(p), take, key);
+        p += bw;
+      } while (--y > 0);
+      left -= 4;
+      col += 4;
+    } while (left > 0);
   }
 }
 
@@ -109,6 +115,7 @@ struct SquareConstants {
   const __m256d bw = _mm256_set1_pd(k.bw), last_x = _mm256_set1_pd(k.last_x),
                 bh = _mm256_set1_pd(k.bh), last_y = _mm256_set1_pd(k.last_y);
   const __m128i image_width = _mm_set1_epi32(k.image_width), no_pixel = _mm_set1_epi32(kNoPixel);
+  int rx0 = rect[0], ry0 = rect[1], rx1 = rect[2], ry1 = rect[3];  // in registers
   std::size_t count = 0;
   for (std::size_t i = 0; i < n; i += 4) {
     const __m256d x = _mm256_loadu_pd(px + i), y = _mm256_loadu_pd(py + i),
@@ -174,14 +181,18 @@ struct SquareConstants {
     while (bits != 0) {
       const int l = std::countr_zero(static_cast<unsigned>(bits));
       bits &= bits - 1;
-      rect[0] = std::min(rect[0], lx0[l]);
-      rect[1] = std::min(rect[1], ly0[l]);
-      rect[2] = std::max(rect[2], lx1[l]);
-      rect[3] = std::max(rect[3], ly1[l]);
+      rx0 = std::min(rx0, lx0[l]);
+      ry0 = std::min(ry0, ly0[l]);
+      rx1 = std::max(rx1, lx1[l]);
+      ry1 = std::max(ry1, ly1[l]);
       const std::uint64_t id = first_id + static_cast<std::uint32_t>(i) + static_cast<unsigned>(l);
       out[count++] = Footprint{lx0[l], lx1[l], ly0[l], ly1[l], (std::uint64_t{ld[l]} << 32) | id};
     }
   }
+  rect[0] = rx0;
+  rect[1] = ry0;
+  rect[2] = rx1;
+  rect[3] = ry1;
   return count;
 }
 #endif

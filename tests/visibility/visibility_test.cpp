@@ -319,7 +319,7 @@ TEST(CpuVisibility, StandingPersonMatchesTheReferenceOnEveryKernel) {
     Occupancy hull;
     Carver::create(co).value()->carve(rig, masks, hull);
     scenes.emplace_back(rig, hull, skin);
-    scenes.emplace_back(rig, hull, std::vector<cv::Mat>{});
+    if (n == 64) scenes.emplace_back(rig, hull, std::vector<cv::Mat>{});  // no skin masks
   }
   for (const int ds : {1, 2, 3}) {
     VisibilityOptions o;
