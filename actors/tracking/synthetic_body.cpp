@@ -88,8 +88,16 @@ BodyPose puppet_pose(const PuppetParams& pp) {
     const Vec3 dc = limb_dir(pp.hip_flexion[i] - pp.knee_flexion[i], pp.hip_abduction[i], side);
     J(j, ft) = J(j, kn) + dc * 0.29 * h;
     Vec3& toe = s == 0 ? pose.toe_l : pose.toe_r;
-    toe =
-        J(j, ft) + Vec3(0.11 * h * std::cos(pp.hip_flexion[i] - pp.knee_flexion[i]), 0, -0.03 * h);
+    // The foot turns with the shank towards the floor, keeps its length, and
+    // points (turns in the sagittal plane towards the shank's line) by foot_point.
+    const Vec3 flat =
+        Vec3(0.11 * std::cos(pp.hip_flexion[i] - pp.knee_flexion[i]), 0, -0.03).normalized();
+    const Vec3 across = flat.cross(dc);
+    const Vec3 foot_dir =
+        pp.foot_point[i] != 0 && across.norm() > 1e-9
+            ? Vec3(Eigen::AngleAxisd(pp.foot_point[i], across.normalized()) * flat)
+            : flat;
+    toe = J(j, ft) + foot_dir * (0.114 * h);
   }
   // Stand the lowest foot point on the floor.
   double low = std::min({J(j, Joint::kFootL).z() - 0.027 * h, J(j, Joint::kFootR).z() - 0.027 * h,

@@ -76,6 +76,14 @@ void TrackerOptions::check() const {
           "must be in [0, 0.2) (of L_stat)");
   require(foot_clear_ratio >= 0 && foot_clear_ratio < 0.3, "foot_clear_ratio",
           "must be in [0, 0.3) (of L_stat)");
+  require(pointed_foot_fraction >= 0 && pointed_foot_fraction < 1, "pointed_foot_fraction",
+          "must be in [0, 1) (0 = off)");
+  require(pointed_foot_min_tilt >= 0 && pointed_foot_min_tilt < 1.5, "pointed_foot_min_tilt",
+          "must be in [0, 1.5) rad");
+  require(pointed_toe_end_ratio > 0 && pointed_toe_end_ratio < 0.3, "pointed_toe_end_ratio",
+          "must be in (0, 0.3) (of L_stat)");
+  require(foot_window_ratio > 0 && foot_window_ratio < 0.3, "foot_window_ratio",
+          "must be in (0, 0.3) (of L_stat)");
   require(shoulder_prior_weight >= 0 && shoulder_prior_weight <= 1, "shoulder_prior_weight",
           "must be in [0, 1]");
   require(shoulder_drop_ratio >= 0 && shoulder_drop_ratio < 0.5, "shoulder_drop_ratio",
@@ -236,6 +244,13 @@ void Tracker::set_body(double stature) {
     body_.crotch_drop = *q;
     body_.pelvis_drop = body_.crotch_drop - o.pelvis_above_crotch_ratio * stature;
     body_.hip_drop = body_.crotch_drop - o.hip_above_crotch_ratio * stature;
+  }
+  body_.foot_reach = 0;
+  if (o.pointed_foot_fraction > 0 && foot_reaches_.size() >= 8) {
+    tmp_widths_ = foot_reaches_;
+    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
+    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+    body_.foot_reach = *q;
   }
   if (o.measure_thigh && body_.crotch_drop > 0 && knees_local_.size() >= 8) {
     const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, 0);
@@ -1254,8 +1269,42 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     const Point3f c1 = ic.centroid.cast<float>();
     const Point3f a1 = shank.cast<float>();
     for (std::uint32_t k : calf) s_max = std::max(s_max, (pts_[k] - c1).dot(a1));
-    const Vec3 foot = ic.centroid + shank * (static_cast<double>(s_max) -
-                                             options_.ankle_height_ratio * body_.stature);
+    double ankle_up = options_.ankle_height_ratio * body_.stature;
+    if (options_.pointed_foot_fraction > 0) {
+      // The foot's reach from the shank's axis near the far end: a flat
+      // foot's toes stand out by about the foot's length, a pointed foot's
+      // by its thickness.
+      const auto from = s_max - static_cast<float>(options_.foot_window_ratio * body_.stature);
+      float off2 = 0;
+      float s_min = s_max;
+      float t_off = s_max;  // the farthest voxel from the axis, along it
+      for (std::uint32_t k : calf) {
+        const Point3f d = pts_[k] - c1;
+        const float t = d.dot(a1);
+        s_min = std::min(s_min, t);
+        if (t <= from) continue;
+        const float o2 = (d - a1 * t).squaredNorm();
+        if (o2 > off2) {
+          off2 = o2;
+          t_off = t;
+        }
+      }
+      const double off = std::sqrt(static_cast<double>(off2));
+      const double r0 = body_.foot_reach;
+      if (measuring_ && std::abs(shank.z()) > 0.9) foot_reaches_.push_back(off);
+      // Only a whole lower leg (knee to toes) says the foot points (a leg
+      // in the air is often cut short of its foot), only with the toes (the
+      // voxel farthest from the axis) at the far end (a foot bent back
+      // towards the shin also reaches little from the axis), and only on a
+      // tilted shank (a walker's flat foot under a near-upright shank
+      // reaches as little when the legs are close).
+      if (r0 > 0 && off < options_.pointed_foot_fraction * r0 && s_max - s_min > body_.calf &&
+          s_max - t_off < options_.pointed_toe_end_ratio * body_.stature &&
+          std::abs(shank.z()) < std::cos(options_.pointed_foot_min_tilt)) {
+        ankle_up = std::max(ankle_up, std::sqrt(r0 * r0 - off * off));
+      }
+    }
+    const Vec3 foot = ic.centroid + shank * (static_cast<double>(s_max) - ankle_up);
     const Vec3 knee = foot - shank * body_.calf;
     Vec3 hip_far = J(prev_.j, hip_j);
     if (thigh.size() >= min_c) {
@@ -1406,6 +1455,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
       arm_frames_ = 0;
       crotch_drops_.clear();
       knees_local_.clear();
+      foot_reaches_.clear();
       set_body(stature_now_);
       measuring_ = true;
       ok = estimate(true, out);

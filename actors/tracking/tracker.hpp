@@ -47,6 +47,21 @@ struct TrackerOptions {
   double hand_to_elbow_ratio = 0.14;  // hand centre to elbow, / L_stat (0 = forearm_ratio, paper)
   double ankle_height_ratio = 0.039;  // ankle above the sole (Winter), / L_stat
   double foot_clear_ratio = 0.08;  // calf axis from calf voxels this far above the sole, / L_stat
+  // A pointed foot (the toes on the shank's line, as in a tendu or a kick)
+  // reaches farther along the shank than a flat one. The foot's reach from
+  // the shank's axis (the farthest voxel within foot_window_ratio of the
+  // far end) is measured on the standing refine frames; a foot that reaches
+  // less than pointed_foot_fraction of that points along the shank, and its
+  // ankle sits sqrt(reach0^2 - reach^2) short of the far end instead of
+  // ankle_height_ratio (0 = off: the sole anchors every foot). Only on a
+  // whole lower leg whose shank leans at least pointed_foot_min_tilt from
+  // the vertical.
+  double pointed_foot_fraction = 0.7;
+  double pointed_foot_min_tilt = 0.64;  // rad (37 degrees)
+  // and whose toes (the voxel farthest from the axis) lie within this of
+  // the far end: a foot bent back towards the shin also reaches little.
+  double pointed_toe_end_ratio = 0.035;  // / L_stat
+  double foot_window_ratio = 0.15;       // / L_stat
   // Shoulders: the paper's S = E + unit(Cog(V_arm) - E) * L_arm, pulled
   // towards an anthropometric prior on the torso frame by this weight.
   double shoulder_prior_weight = 1;         // 0 = the paper, 1 = the prior's direction only
@@ -210,6 +225,7 @@ struct Anthropometry {
   double pelvis_drop = 0;          // B to the pelvis along D_t2d
   double hip_drop = 0;             // B to the hips' prior along D_t2d
   double crotch_drop = 0;          // B to the crotch along D_t2d (0 = not measured)
+  double foot_reach = 0;           // a flat foot's reach from the shank's axis (0 = not measured)
 };
 
 struct PoseResult {
@@ -324,7 +340,8 @@ class Tracker {
   // Knees in the torso frame (along D_t2d from B, outwards, forwards) over
   // the refine frames, for the thigh length from the hips' prior.
   std::vector<Eigen::Vector3d> knees_local_;
-  bool measuring_ = false;  // this frame is one of the refine frames
+  std::vector<double> foot_reaches_;  // feet on upright shanks over the refine frames
+  bool measuring_ = false;            // this frame is one of the refine frames
   Pose prev_{};
   Pose cur_{};
   Joints15 last_good_{};  // joints of the last tracked frame

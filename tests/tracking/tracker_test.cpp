@@ -571,6 +571,44 @@ TEST(Tracker, MeasuresTheCrotchAndPlacesThePelvisFromIt) {
   EXPECT_NEAR(rp.back().body.pelvis_drop, fixed.pelvis_ratio * rp.back().body.stature, 1e-9);
 }
 
+TEST(Tracker, FindsTheAnkleOfAPointedFoot) {
+  // A tendu: the left leg stretched back, its foot pointed along the shank
+  // with the toes on the floor. The far end of the lower leg is the toes,
+  // not the sole: the ankle sits a foot's length short of it (the foot's
+  // reach measured while standing), and the knee and hip follow.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    if (i < 35) return p;  // standing while the body is measured
+    const double s = std::min(1.0, (i - 35) / 10.0);
+    p.hip_flexion = {-0.75 * s, 0};
+    p.foot_point = {1.5 * s, 0};
+    return p;
+  };
+  const auto worst = [&](const TrackerOptions& o) {
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 60, script, &truth);
+    double foot = 0;
+    double knee = 0;
+    for (std::size_t i = 45; i < rs.size(); ++i) {
+      EXPECT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
+      foot = std::max(foot, joint_error(rs[i], truth[i], idx(Joint::kFootL)));
+      knee = std::max(knee, joint_error(rs[i], truth[i], idx(Joint::kKneeL)));
+    }
+    return std::pair{foot, knee};
+  };
+  const auto [foot, knee] = worst(TrackerOptions{});
+  EXPECT_LT(foot, 0.05);
+  EXPECT_LT(knee, 0.05);
+  TrackerOptions sole;
+  sole.pointed_foot_fraction = 0;  // the sole anchors every foot
+  const auto [foot_sole, knee_sole] = worst(sole);
+  std::printf("  worst foot %.0f mm, knee %.0f mm (sole-anchored: %.0f, %.0f mm)\n", foot * 1e3,
+              knee * 1e3, foot_sole * 1e3, knee_sole * 1e3);
+  EXPECT_GT(foot_sole, foot + 0.04);
+}
+
 TEST(Tracker, KeepsTheLegsOnTheirSidesThroughFastStrides) {
   // Running strides: each calf swings past the other leg's segments; the
   // legs' components below the crotch keep every voxel on its own side.
