@@ -93,16 +93,17 @@ struct SquareConstants {
   bool pow2;  // ds is a power of two: x / ds = x * inv_ds
 };
 
-// The scalar loop's footprint arithmetic for an undistorted camera, 4
-// centres per instruction: the same IEEE operations in the same order (no
-// FMA in this function), comparisons for the same branches. px / py / pz: n
-// camera-frame centres (n a multiple of 4; padding has pz = 0), ids first_id
-// on; writes pix[0..n) and the footprints, returns how many; rect: the
-// written rectangle [x0, y0, x1, y1], widened.
+// The scalar loop's footprint arithmetic, 4 centres per instruction: the
+// same IEEE operations in the same order (no FMA in this function),
+// comparisons for the same branches. pz: n camera-frame depths (n a multiple
+// of 4; padding has pz = 0); px / py: the centres' camera-frame x and y, or,
+// when normalised, their normalised (distorted) coordinates already; ids
+// first_id on. Writes pix[0..n) and the footprints, returns how many; rect:
+// the written rectangle [x0, y0, x1, y1], widened.
 [[gnu::target("avx2")]] std::size_t squares_avx2(const SquareConstants& k, const double* px,
                                                  const double* py, const double* pz, std::size_t n,
-                                                 std::uint32_t first_id, std::int32_t* pix,
-                                                 Footprint* out, int* rect) {
+                                                 bool normalised, std::uint32_t first_id,
+                                                 std::int32_t* pix, Footprint* out, int* rect) {
   const __m256d near = _mm256_set1_pd(1e-9), half = _mm256_set1_pd(0.5), zero = _mm256_setzero_pd(),
                 one = _mm256_set1_pd(1.0),
                 inf = _mm256_set1_pd(std::numeric_limits<double>::infinity()),
@@ -122,7 +123,8 @@ struct SquareConstants {
                   z = _mm256_loadu_pd(pz + i);
     // p.z() <= 1e-9 is skipped; a NaN depth gives a non-finite u below.
     const __m256d front = _mm256_cmp_pd(z, near, _CMP_GT_OQ);
-    const __m256d nx = _mm256_div_pd(x, z), ny = _mm256_div_pd(y, z);
+    const __m256d nx = normalised ? x : _mm256_div_pd(x, z);
+    const __m256d ny = normalised ? y : _mm256_div_pd(y, z);
     const __m256d u =
         _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(fx, nx), _mm256_mul_pd(skew, ny)), cx);
     const __m256d v = _mm256_add_pd(_mm256_mul_pd(fy, ny), cy);
@@ -371,12 +373,11 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
     };
     using Yes = std::true_type;
     using No = std::false_type;
-    if (distorted) {
-      ds_pow2 ? project(Yes{}, Yes{}) : project(Yes{}, No{});
-    } else if (m.vector_squares) {
+    if (m.vector_squares) {
 #if defined(HULLCAP_VISIBILITY_AVX2)
-      // Centres in the camera frame by the same Eigen expression, then the
-      // rest of the loop 4 centres at a time.
+      // Centres in the camera frame by the same Eigen expression (and a
+      // distorted camera's normalised coordinates by the same calls), then
+      // the rest of the loop 4 centres at a time.
       const SquareConstants k{fx,      skew,      cx,   fy,     cy,     width,  height,
                               half_fx, half_fy,   ds_d, inv_ds, bw_d,   last_x, bh_d,
                               last_y,  cam.width, bw,   bh,     ds_pow2};
@@ -384,16 +385,27 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
       int rect[4] = {rx0, ry0, rx1, ry1};
       for (std::size_t s0 = 0; s0 < ns; s0 += kFootprintBatch) {
         const std::size_t n = std::min(kFootprintBatch, ns - s0);
-        for (std::size_t i = 0; i < n; ++i) {
-          const Eigen::Vector3d p = R * m.centres[s0 + i] + cam.t;
-          bx[i] = p.x();
-          by[i] = p.y();
-          bz[i] = p.z();
+        if (distorted) {
+          for (std::size_t i = 0; i < n; ++i) {
+            const Eigen::Vector3d p = R * m.centres[s0 + i] + cam.t;
+            Eigen::Vector2d nn(p.x() / p.z(), p.y() / p.z());
+            if (!(p.z() <= 1e-9)) nn = cam.distort(nn);  // as the scalar loop: skipped otherwise
+            bx[i] = nn.x();
+            by[i] = nn.y();
+            bz[i] = p.z();
+          }
+        } else {
+          for (std::size_t i = 0; i < n; ++i) {
+            const Eigen::Vector3d p = R * m.centres[s0 + i] + cam.t;
+            bx[i] = p.x();
+            by[i] = p.y();
+            bz[i] = p.z();
+          }
         }
         const std::size_t n4 = (n + 3) & ~std::size_t{3};
         for (std::size_t i = n; i < n4; ++i) bx[i] = by[i] = bz[i] = 0;  // skipped: z <= 1e-9
-        nb = squares_avx2(k, bx.data(), by.data(), bz.data(), n4, static_cast<std::uint32_t>(s0),
-                          pix.data() + s0, batch.data(), rect);
+        nb = squares_avx2(k, bx.data(), by.data(), bz.data(), n4, distorted,
+                          static_cast<std::uint32_t>(s0), pix.data() + s0, batch.data(), rect);
         m.splat(batch.data(), nb, buf.data(), bw);
         nb = 0;
       }
@@ -402,6 +414,8 @@ void CpuVisibility::compute(const Rig& rig, const Occupancy& hull,
       rx1 = rect[2];
       ry1 = rect[3];
 #endif
+    } else if (distorted) {
+      ds_pow2 ? project(Yes{}, Yes{}) : project(Yes{}, No{});
     } else {
       ds_pow2 ? project(No{}, Yes{}) : project(No{}, No{});
     }
