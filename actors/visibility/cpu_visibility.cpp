@@ -25,8 +25,8 @@ namespace {
 // (the AVX2 splat compares them as signed).
 constexpr std::uint64_t kEmptyPixel = std::uint64_t{0x7fffffffffffffff};
 constexpr std::int32_t kNoPixel = -1;
-// Words after an item buffer's last pixel: the AVX2 splat reads and writes
-// back 4 pixels from a footprint row's first, past the row's end.
+// Words after an item buffer's last pixel: the AVX2 splat loads 4 pixels
+// from a footprint row's first, past the row's end (it stores only inside).
 constexpr std::size_t kBufferPad = 4;
 
 // seen[c][s]: what camera c says of surface voxel s.
