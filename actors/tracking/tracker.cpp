@@ -96,6 +96,8 @@ void TrackerOptions::check() const {
   require(elbow_candidates >= 0 && elbow_candidates <= 360, "elbow_candidates",
           "must be in [0, 360]");
   require(elbow_outward_weight >= 0, "elbow_outward_weight", "must be >= 0");
+  require(elbow_guess_weight >= 0, "elbow_guess_weight",
+          "must be >= 0 (samples per circle radius)");
   require(arm_swap_margin >= 0, "arm_swap_margin", "must be >= 0 samples");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
@@ -1003,20 +1005,25 @@ Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
   // its middle); keep the best, near-ties to the one nearest the guess.
   const Vec3 e2 = u.cross(e1);
   int best_score = -1;
-  std::array<int, 360> score{};
+  std::array<double, 360> score{};
+  double best_value = -std::numeric_limits<double>::max();
   for (int k = 0; k < n; ++k) {
     const double th = 2 * 3.14159265358979 * k / n;
     const Vec3 e = centre + r * (std::cos(th) * e1 + std::sin(th) * e2);
     const int s = arm_score(shoulder, e, hand);
-    score[static_cast<std::size_t>(k)] = s;
     best_score = std::max(best_score, s);
+    // The hull's evidence, less the distance from the forearm's own elbow
+    // (elbow_guess_weight samples per circle radius).
+    const double v = s - options_.elbow_guess_weight * (e - guess).norm() / r;
+    score[static_cast<std::size_t>(k)] = v;
+    best_value = std::max(best_value, v);
   }
   if (score_out != nullptr) *score_out = best_score;
   const Vec3 outward = unit_or(lateral - cur_.b2f, lateral);
   Vec3 best = nearest;
   double best_d = std::numeric_limits<double>::max();
   for (int k = 0; k < n; ++k) {
-    if (score[static_cast<std::size_t>(k)] < best_score - 1) continue;
+    if (score[static_cast<std::size_t>(k)] < best_value - 1) continue;
     const double th = 2 * 3.14159265358979 * k / n;
     const Vec3 e = centre + r * (std::cos(th) * e1 + std::sin(th) * e2);
     // Near-ties: nearest the guess, and anatomically an elbow points away

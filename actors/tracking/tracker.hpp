@@ -92,6 +92,9 @@ struct TrackerOptions {
   // (the side of a bent elbow); weight against the distance to the guess,
   // both in circle radii. 0 = the guess alone.
   double elbow_outward_weight = 1.0;
+  // The candidates' hull score less this many samples per circle radius of
+  // distance from the elbow on the forearm set's own axis (0 = the hull alone).
+  double elbow_guess_weight = 2.0;
   // Hands' sides checked by the arms: the hands swap when the two elbow
   // circles of the swapped assignment hold this many more limb-voxel samples
   // (of 12 per arm) than the kept one. 0 = off.
