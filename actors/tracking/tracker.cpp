@@ -98,6 +98,7 @@ void TrackerOptions::check() const {
   require(elbow_outward_weight >= 0, "elbow_outward_weight", "must be >= 0");
   require(elbow_guess_weight >= 0, "elbow_guess_weight",
           "must be >= 0 (samples per circle radius)");
+  require(collide_continuity_margin >= 0, "collide_continuity_margin", "must be >= 0 m");
   require(arm_swap_margin >= 0, "arm_swap_margin", "must be >= 0 samples");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
@@ -850,8 +851,9 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       const double keep = (h0 - phr).norm() + (h1 - phl).norm();
       const double swap = (h0 - phl).norm() + (h1 - phr).norm();
       zero_right = keep < swap;
-      if (collide) {
-        // Section 4.3: sides from the constant forearm length.
+      if (collide && std::abs(keep - swap) < options_.collide_continuity_margin) {
+        // Section 4.3: sides from the constant forearm length, where the
+        // previous hands do not already tell the sides apart.
         const double farm = body_.forearm;
         auto is_right = [&](const Vec3& h) {
           return std::abs((h - per).norm() - farm) < std::abs((h - pel).norm() - farm);

@@ -95,6 +95,10 @@ struct TrackerOptions {
   // The candidates' hull score less this many samples per circle radius of
   // distance from the elbow on the forearm set's own axis (0 = the hull alone).
   double elbow_guess_weight = 2.0;
+  // Touching forearms: the paper's constant-forearm-length side test decides
+  // only when the two assignments' distances to the previous hands differ
+  // by less than this (m); a large value = always (the paper).
+  double collide_continuity_margin = 0.05;
   // Hands' sides checked by the arms: the hands swap when the two elbow
   // circles of the swapped assignment hold this many more limb-voxel samples
   // (of 12 per arm) than the kept one. 0 = off.
