@@ -1,0 +1,209 @@
+#!/usr/bin/env python3
+"""Tracker diagnostics on the accuracy clips (tools/accuracy_report.py's takes).
+
+  tools/accuracy_diag.py run TAG [--grid 128] [--noise 0] [--set name=value ...] [--log]
+      replays the clips with tracker options (`hullcap run --tracker-set`), writes
+      WORK/diag/TAG_g<grid>_n<noise>/<clip>/, prints MPJPE per clip, per joint, mean
+  tools/accuracy_diag.py bias OUT [--clip SUBSTR]
+      per joint: median and 90th-percentile error, the mean signed error in the
+      truth's body frame (f = forward, l = subject's left, u = up) and the mean
+      error left once that bias is removed (mm)
+  tools/accuracy_diag.py tail OUT
+      per clip and joint, the share of in-volume frames whose error is over 100 mm
+      (or that have no estimate): where PCK@100 is lost
+  tools/accuracy_diag.py frames OUT CLIP JOINT[,JOINT...] [--step 5]
+      per frame: state, error, truth and estimate of the joints
+
+OUT is a folder written by `run`. Frames whose truth is outside the volume are
+skipped, as `hullcap eval` does. Takes are rendered on first use into WORK
+(default /tmp/hullcap_accuracy, shared with accuracy_report.py).
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(HERE, "tools"))
+from accuracy_report import CLIPS, JOINTS  # noqa: E402
+
+
+def take_dir(work, clip, noise):
+    return os.path.join(work, f"{clip.replace('/', '_')}_n{noise:g}")
+
+
+def render(hullcap, clips_dir, work, clip, noise, seconds):
+    take = take_dir(work, clip, noise)
+    if os.path.exists(os.path.join(take, "take.json")):
+        return take
+    cmd = [hullcap, "studio", "--out", take, "--motion", os.path.join(clips_dir, clip),
+           "--noise", str(noise)]
+    # A clip shorter than the request is rendered whole, as accuracy_report.py does.
+    if subprocess.run(cmd + ["--frames", str(int(seconds * 30))], capture_output=True).returncode:
+        subprocess.run(cmd, capture_output=True, check=True)
+    return take
+
+
+def cmd_run(a):
+    out_root = os.path.join(a.work, "diag", f"{a.tag}_g{a.grid}_n{a.noise:g}")
+
+    def one(clip):
+        take = render(a.hullcap, a.clips, a.work, clip, a.noise, a.seconds)
+        out = os.path.join(out_root, clip.replace("/", "_"))
+        cmd = [a.hullcap, "run", "--take", take, "--out", out, "--grid", str(a.grid),
+               "--no-progress", "--threads", "1"]
+        for s in a.set:
+            cmd += ["--tracker-set", s]
+        if a.log:
+            cmd.append("--tracker-log")
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode:
+            sys.exit(f"{' '.join(cmd)} failed:\n{r.stderr[-2000:]}")
+        js = os.path.join(out, "eval.json")
+        subprocess.run([a.hullcap, "eval", "--truth", os.path.join(take, "truth.jsonl"), "--poses",
+                        os.path.join(out, "poses.jsonl"), "--json", js], capture_output=True,
+                       check=True)
+        with open(js) as f:
+            return clip, json.load(f)
+
+    with ThreadPoolExecutor(a.jobs) as ex:
+        res = list(ex.map(one, CLIPS))
+    for clip, ev in res:
+        print(f"{clip:16s} {ev['mpjpe_mm']:6.1f}  pck100={ev['pck100']:.3f} "
+              f"lost={ev['lost_frames']}")
+    n = len(res)
+    print("joints: " + " ".join(
+        f"{j}={sum(ev['joints'][j]['mpjpe_mm'] for _, ev in res) / n:.0f}" for j in JOINTS))
+    print(f"MEAN {a.tag} g{a.grid} n{a.noise:g}: {sum(ev['mpjpe_mm'] for _, ev in res) / n:.2f} mm "
+          f"pck100={sum(ev['pck100'] for _, ev in res) / n:.3f}  -> {out_root}")
+
+
+def sub(p, q):
+    return [p[i] - q[i] for i in range(3)]
+
+
+def dot(p, q):
+    return sum(p[i] * q[i] for i in range(3))
+
+
+def norm(p):
+    return math.sqrt(dot(p, p))
+
+
+def unit(p):
+    n = norm(p)
+    return [x / n for x in p] if n > 0 else p
+
+
+def cross(p, q):
+    return [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]]
+
+
+def pairs(out, work):
+    """(clip folder name, truth record, pose record) of every in-volume frame."""
+    noise = float(os.path.basename(os.path.normpath(out)).rsplit("_n", 1)[-1])
+    for name in sorted(os.listdir(out)):
+        take = os.path.join(work, f"{name}_n{noise:g}")
+        with open(os.path.join(take, "truth.jsonl")) as f:
+            truth = [json.loads(line) for line in f]
+        with open(os.path.join(out, name, "poses.jsonl")) as f:
+            poses = [json.loads(line) for line in f]
+        for t, p in zip(truth, poses):
+            if t.get("in_volume", True):
+                yield name, t, p
+
+
+def percentile(v, q):
+    v = sorted(v)
+    return v[min(len(v) - 1, int(q * len(v)))] if v else 0.0
+
+
+def cmd_bias(a):
+    acc = {j: [] for j in JOINTS}
+    for name, t, p in pairs(a.out, a.work):
+        if (a.clip and a.clip not in name) or not p.get("joints"):
+            continue
+        T = t["joints"]
+        up = unit(sub(T["neck"], T["pelvis"]))
+        lat = sub(T["shoulder_l"], T["shoulder_r"])
+        lat = unit([lat[i] - up[i] * dot(lat, up) for i in range(3)])
+        fwd = cross(lat, up)
+        for j in JOINTS:
+            e = sub(p["joints"][j], T[j])
+            acc[j].append([1000 * dot(e, fwd), 1000 * dot(e, lat), 1000 * dot(e, up)])
+    print(f"{'joint':11s} {'med':>5s} {'p90':>5s} {'f':>6s} {'l':>6s} {'u':>6s} {'resid':>6s}  (mm)")
+    for j in JOINTS:
+        v = acc[j]
+        if not v:
+            continue
+        n = [norm(e) for e in v]
+        b = [sum(e[i] for e in v) / len(v) for i in range(3)]
+        r = sum(norm(sub(e, b)) for e in v) / len(v)
+        print(f"{j:11s} {percentile(n, 0.5):5.0f} {percentile(n, 0.9):5.0f} "
+              f"{b[0]:6.0f} {b[1]:6.0f} {b[2]:6.0f} {r:6.0f}")
+
+
+def cmd_tail(a):
+    short = [j[:2] + j[-2:] for j in JOINTS]
+    print(f"{'clip':16s} " + " ".join(f"{s:>5s}" for s in short))
+    per, frames = {}, {}
+    for name, t, p in pairs(a.out, a.work):
+        c = per.setdefault(name, [0] * len(JOINTS))
+        frames[name] = frames.get(name, 0) + 1
+        for i, j in enumerate(JOINTS):
+            if not p.get("joints") or norm(sub(p["joints"][j], t["joints"][j])) > 0.1:
+                c[i] += 1
+    total = [0] * len(JOINTS)
+    for name, c in per.items():
+        total = [x + y for x, y in zip(total, c)]
+        print(f"{name[:16]:16s} " + " ".join(f"{100 * x / frames[name]:5.1f}" for x in c))
+    n = sum(frames.values())
+    print(f"{'all':16s} " + " ".join(f"{100 * x / n:5.1f}" for x in total))
+
+
+def cmd_frames(a):
+    joints = a.joints.split(",")
+    for name, t, p in pairs(a.out, a.work):
+        if name != a.clip or t["frame"] % a.step or not p.get("joints"):
+            continue
+        line = f"{t['frame']:4d} {p['state'][:5]:5s}"
+        for j in joints:
+            tt, pp = t["joints"][j], p["joints"][j]
+            line += (f" | {j} {1000 * norm(sub(pp, tt)):5.0f} "
+                     f"T({tt[0]:+.2f},{tt[1]:+.2f},{tt[2]:.2f}) O({pp[0]:+.2f},{pp[1]:+.2f},{pp[2]:.2f})")
+        print(line)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--hullcap", default=os.path.join(HERE, "build", "hullcap"))
+    ap.add_argument("--clips", default=os.path.join(HERE, "..", "shared", "data", "cmu_mocap_bvh"))
+    ap.add_argument("--work", default="/tmp/hullcap_accuracy")
+    sp = ap.add_subparsers(dest="cmd", required=True)
+    r = sp.add_parser("run")
+    r.add_argument("tag")
+    r.add_argument("--grid", type=int, default=128)
+    r.add_argument("--noise", type=float, default=0)
+    r.add_argument("--seconds", type=float, default=6.0)
+    r.add_argument("--set", action="append", default=[], help="tracker option name=value")
+    r.add_argument("--log", action="store_true", help="also write tracker.jsonl")
+    r.add_argument("--jobs", type=int, default=2)
+    b = sp.add_parser("bias")
+    b.add_argument("out")
+    b.add_argument("--clip", default="")
+    t = sp.add_parser("tail")
+    t.add_argument("out")
+    f = sp.add_parser("frames")
+    f.add_argument("out")
+    f.add_argument("clip", help="clip folder name, e.g. mb_05_02.bvh")
+    f.add_argument("joints")
+    f.add_argument("--step", type=int, default=5)
+    a = ap.parse_args()
+    {"run": cmd_run, "bias": cmd_bias, "tail": cmd_tail, "frames": cmd_frames}[a.cmd](a)
+
+
+if __name__ == "__main__":
+    main()
