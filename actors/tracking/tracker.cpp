@@ -1279,7 +1279,12 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     const Point3f a1 = shank.cast<float>();
     for (std::uint32_t k : calf) s_max = std::max(s_max, (pts_[k] - c1).dot(a1));
     double ankle_up = options_.ankle_height_ratio * body_.stature;
-    if (options_.pointed_foot_fraction > 0) {
+    // The pass below is needed to measure a standing foot's reach, or to
+    // test a foot on a tilted shank once that reach is known.
+    const double r0 = body_.foot_reach;
+    const bool upright = std::abs(shank.z()) > 0.9;
+    const bool tilted = std::abs(shank.z()) < std::cos(options_.pointed_foot_min_tilt);
+    if (options_.pointed_foot_fraction > 0 && ((measuring_ && upright) || (r0 > 0 && tilted))) {
       // The foot's reach from the shank's axis near the far end: a flat
       // foot's toes stand out by about the foot's length, a pointed foot's
       // by its thickness.
@@ -1299,8 +1304,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
         }
       }
       const double off = std::sqrt(static_cast<double>(off2));
-      const double r0 = body_.foot_reach;
-      if (measuring_ && std::abs(shank.z()) > 0.9) foot_reaches_.push_back(off);
+      if (measuring_ && upright) foot_reaches_.push_back(off);
       // Only a whole lower leg (knee to toes) says the foot points (a leg
       // in the air is often cut short of its foot), only with the toes (the
       // voxel farthest from the axis) at the far end (a foot bent back
@@ -1308,8 +1312,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
       // tilted shank (a walker's flat foot under a near-upright shank
       // reaches as little when the legs are close).
       if (r0 > 0 && off < options_.pointed_foot_fraction * r0 && s_max - s_min > body_.calf &&
-          s_max - t_off < options_.pointed_toe_end_ratio * body_.stature &&
-          std::abs(shank.z()) < std::cos(options_.pointed_foot_min_tilt)) {
+          s_max - t_off < options_.pointed_toe_end_ratio * body_.stature && tilted) {
         ankle_up = std::max(ankle_up, std::sqrt(r0 * r0 - off * off));
       }
     }
