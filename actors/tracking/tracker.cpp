@@ -126,6 +126,8 @@ void TrackerOptions::check() const {
   require(reach_slack > 0, "reach_slack", "must be > 0 (fraction)");
   require(join_distance > 0, "join_distance", "must be > 0 m");
   require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
+  require(leg_prediction >= 0 && leg_prediction <= 1, "leg_prediction",
+          "must be in [0, 1] (of the last frame's motion)");
   require(min_voxels >= 1, "min_voxels", "must be >= 1 voxel");
   require(max_edge_area >= 0, "max_edge_area", "must be >= 0 m^2");
   require(max_face_jump > 0, "max_face_jump", "must be > 0 m");
@@ -1199,12 +1201,20 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
       J(prev_.j, right ? Joint::kFootR : Joint::kFootL) = p + v * (body_.thigh + body_.calf) / n;
     }
   }
-  // Section 4.5: point-to-line mapping onto the previous leg segments.
-  const Point3f seg[4][2] = {
-      {J(prev_.j, Joint::kHipL).cast<float>(), J(prev_.j, Joint::kKneeL).cast<float>()},
-      {J(prev_.j, Joint::kKneeL).cast<float>(), J(prev_.j, Joint::kFootL).cast<float>()},
-      {J(prev_.j, Joint::kHipR).cast<float>(), J(prev_.j, Joint::kKneeR).cast<float>()},
-      {J(prev_.j, Joint::kKneeR).cast<float>(), J(prev_.j, Joint::kFootR).cast<float>()}};
+  // Section 4.5: point-to-line mapping onto the previous leg segments,
+  // moved on by leg_prediction of their last motion.
+  const auto ahead = [&](Joint k) -> Point3f {
+    Vec3 q = J(prev_.j, k);
+    if (!init && have_prev2_ && options_.leg_prediction > 0 &&
+        prev_.carried[static_cast<std::size_t>(idx(k))] == 0) {
+      q += options_.leg_prediction * (q - J(prev2_j_, k));
+    }
+    return q.cast<float>();
+  };
+  const Point3f seg[4][2] = {{ahead(Joint::kHipL), ahead(Joint::kKneeL)},
+                             {ahead(Joint::kKneeL), ahead(Joint::kFootL)},
+                             {ahead(Joint::kHipR), ahead(Joint::kKneeR)},
+                             {ahead(Joint::kKneeR), ahead(Joint::kFootR)}};
   const int nseg = 4;
   const auto max2 = static_cast<float>(options_.leg_max_distance * options_.leg_max_distance);
   const Point3f pf = cur_.p.cast<float>();
@@ -1492,6 +1502,9 @@ PoseResult Tracker::update(const TrackerInput& in) {
     }
   }
   if (ok) {
+    // A frame tracked after a tracked frame gives the legs' last motion.
+    have_prev2_ = have_track_;
+    prev2_j_ = prev_.j;
     have_track_ = true;
     ever_tracked_ = true;
     prev_ = cur_;

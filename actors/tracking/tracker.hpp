@@ -180,6 +180,10 @@ struct TrackerOptions {
   double cross_ratio = 0.14;
   double join_distance = 0.12;    // m: both previous hands this close to one blob = joined hands
   double leg_max_distance = 0.3;  // m: voxels farther from every leg segment are not legs
+  // The previous leg segments are moved on by this fraction of their last
+  // frame's motion before the point-to-line mapping (a swinging leg moves
+  // 5-15 cm a frame and crosses the other; 0 = the paper's previous segments).
+  double leg_prediction = 0.5;
 
   // Loss of track and re-initialisation.
   int min_voxels = 200;  // fewer carved voxels: nobody there (state lost / init)
@@ -352,6 +356,8 @@ class Tracker {
   Pose prev_{};
   Pose cur_{};
   Joints15 last_good_{};  // joints of the last tracked frame
+  Joints15 prev2_j_{};    // joints of the frame before prev_, when tracked in a row
+  bool have_prev2_ = false;
   Face face_{};
   Face new_face_{};
   std::vector<Point3f> new_face_all_;        // this frame's face skin voxels

@@ -637,6 +637,46 @@ TEST(Tracker, KeepsTheLegsOnTheirSidesThroughFastStrides) {
   EXPECT_GT(split, 30);  // of 45 stride frames
 }
 
+TEST(Tracker, KeepsASwingingLegOffTheStanceLegBeforeTheCrotchIsMeasured) {
+  // Running strides straight after initialisation, with no crotch measured
+  // (so no split of the legs below it): each swinging calf moves 10-15 cm a
+  // frame past the other leg. The previous segments moved on by half their
+  // last motion (leg_prediction) keep each calf on its own side; the
+  // paper's previous segments lose them.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.hip_abduction = {0.03, 0.03};
+    if (i < 2) return p;
+    const double ph = 0.6 * (i - 2);  // about three strides a second
+    p.hip_flexion = {0.6 * std::sin(ph), -0.6 * std::sin(ph)};
+    p.knee_flexion = {0.5 * std::max(0.0, -std::cos(ph)), 0.5 * std::max(0.0, std::cos(ph))};
+    return p;
+  };
+  const auto bad_legs = [&](double prediction) {
+    TrackerOptions o;
+    o.measure_crotch = false;
+    o.leg_prediction = prediction;
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 40, script, &truth);
+    int bad = 0;
+    for (std::size_t i = 2; i < rs.size(); ++i) {
+      EXPECT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
+      EXPECT_FALSE(rs[i].legs_split);
+      for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
+        bad += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
+      }
+    }
+    return bad;
+  };
+  // Of 152 knee and foot estimates, 13-22 miss by more than 10 cm at the
+  // deepest flexion with prediction 0.25-1 (the bent knee's place); without
+  // it the calves swap and 85 miss.
+  EXPECT_LE(bad_legs(TrackerOptions{}.leg_prediction), 30);
+  EXPECT_GE(bad_legs(0), 50);
+}
+
 TEST(Tracker, FacingTurnsAtMostTheMaximumStepPerFrame) {
   // With a step limit below the turn rate the facing direction is held (a
   // larger turn is taken for a bad fit); the default limit follows it.
