@@ -1225,7 +1225,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   // is all one leg's (a leg swinging past the other in a stride comes near
   // the other's segments, and point-to-line mapping would split it).
   leg_side_.assign(pts_.size(), -1);
-  if (!init && body_.crotch_drop > 0) out.legs_split = split_legs_below_crotch();
+  if (!init && body_.crotch_drop > 0) out.legs_split = split_legs_below_crotch(seg);
   for (std::size_t k = 0; k < pts_.size(); ++k) {
     if (active_[k] == 0) continue;
     // Remains of the torso above the pelvis cap are not legs.
@@ -1396,7 +1396,7 @@ bool Tracker::upper_thigh_lateral(std::span<const std::uint32_t> comp, double cu
   return true;
 }
 
-bool Tracker::split_legs_below_crotch() {
+bool Tracker::split_legs_below_crotch(const Point3f (&seg)[4][2]) {
   const double cut = body_.crotch_drop + grid_.voxel_size().z();
   const Components& legs = label_below(cut);
   if (set_c_.empty() || legs.count() < 2) return false;
@@ -1414,14 +1414,38 @@ bool Tracker::split_legs_below_crotch() {
   if (legs.size(b) * 10 < set_c_.size()) return false;
   // Sides from the upper thighs.
   double lat[2] = {0, 0};
+  bool thighs = true;
   for (int i = 0; i < 2; ++i) {
-    if (!upper_thigh_lateral(legs.component(i == 0 ? a : b), cut, lat[i])) return false;
+    thighs = thighs && upper_thigh_lateral(legs.component(i == 0 ? a : b), cut, lat[i]);
   }
   // Either side of the midline, and clearly apart.
-  if (lat[0] * lat[1] >= 0 || std::abs(lat[0] - lat[1]) < 0.04) return false;
+  thighs = thighs && lat[0] * lat[1] < 0 && std::abs(lat[0] - lat[1]) >= 0.04;
+  std::int8_t side[2] = {0, 0};  // 0 left, 1 right (l2r points right)
+  if (thighs) {
+    for (int i = 0; i < 2; ++i) side[i] = static_cast<std::int8_t>(lat[i] > 0 ? 1 : 0);
+  } else if (options_.legs_split_vote) {
+    // The upper thighs do not tell (a thigh raised above the band below
+    // the cut, or both on one side of the midline in a crossed stance):
+    // each component goes to the leg whose (predicted) segments are nearer
+    // most of its voxels, when the two components choose different legs.
+    for (int i = 0; i < 2; ++i) {
+      long right = 0, left = 0;
+      for (std::uint32_t m : legs.component(i == 0 ? a : b)) {
+        const Point3f& q = pts_[set_c_[m]];
+        const float dl = std::min(distance_to_segment_sq(q, seg[0][0], seg[0][1]),
+                                  distance_to_segment_sq(q, seg[1][0], seg[1][1]));
+        const float dr = std::min(distance_to_segment_sq(q, seg[2][0], seg[2][1]),
+                                  distance_to_segment_sq(q, seg[3][0], seg[3][1]));
+        (dr < dl ? right : left) += 1;
+      }
+      side[i] = static_cast<std::int8_t>(right > left ? 1 : 0);
+    }
+    if (side[0] == side[1]) return false;
+  } else {
+    return false;
+  }
   for (int i = 0; i < 2; ++i) {
-    const auto side = static_cast<std::int8_t>(lat[i] > 0 ? 1 : 0);  // l2r points right
-    for (std::uint32_t m : legs.component(i == 0 ? a : b)) leg_side_[set_c_[m]] = side;
+    for (std::uint32_t m : legs.component(i == 0 ? a : b)) leg_side_[set_c_[m]] = side[i];
   }
   return true;
 }

@@ -184,6 +184,10 @@ struct TrackerOptions {
   // frame's motion before the point-to-line mapping (a swinging leg moves
   // 5-15 cm a frame and crosses the other; 0 = the paper's previous segments).
   double leg_prediction = 0.5;
+  // Below the measured crotch, two leg components whose upper thighs do not
+  // tell their sides each go to the leg whose segments are nearer most of
+  // their voxels (false: such frames fall back to voxel-by-voxel mapping).
+  bool legs_split_vote = true;
 
   // Loss of track and re-initialisation.
   int min_voxels = 200;  // fewer carved voxels: nobody there (state lost / init)
@@ -307,7 +311,7 @@ class Tracker {
   [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;
   void carry(Joint k, bool seen);
   bool fit_legs(bool init, PoseResult& out);
-  bool split_legs_below_crotch();
+  bool split_legs_below_crotch(const Point3f (&seg)[4][2]);
   // Active voxels farther than cut from B along D_t2d (positions in set_c_),
   // labelled into components (hand_comps_, returned).
   const Components& label_below(double cut);

@@ -84,6 +84,7 @@ constexpr Named kFields[] = {
     {"join_distance", &TrackerOptions::join_distance},
     {"leg_max_distance", &TrackerOptions::leg_max_distance},
     {"leg_prediction", &TrackerOptions::leg_prediction},
+    {"legs_split_vote", &TrackerOptions::legs_split_vote},
     {"min_voxels", &TrackerOptions::min_voxels},
     {"max_edge_area", &TrackerOptions::max_edge_area},
     {"max_face_jump", &TrackerOptions::max_face_jump},

@@ -637,6 +637,53 @@ TEST(Tracker, KeepsTheLegsOnTheirSidesThroughFastStrides) {
   EXPECT_GT(split, 30);  // of 45 stride frames
 }
 
+TEST(Tracker, SplitsTheLegsByTheirSegmentsWhenAnArmHidesTheUpperThighs) {
+  // Running strides with the arms hanging against the thighs: each arm's
+  // component (V_arm, within L/2 of B) takes the upper thigh it touches, so
+  // the legs' components below the crotch have no upper thighs to tell their
+  // sides. Each component then goes to the leg whose segments are nearer most
+  // of its voxels (legs_split_vote); without that the strides are mapped voxel
+  // by voxel and the calves swap.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.arm_abduction = {0, 0};
+    if (i < 35) return p;  // standing while the body is measured
+    const double ph = 1.0 * (i - 35);
+    p.hip_flexion = {0.7 * std::sin(ph), -0.7 * std::sin(ph)};
+    p.knee_flexion = {0.8 + 0.8 * std::sin(ph - 1.2), 0.8 - 0.8 * std::sin(ph - 1.2)};
+    return p;
+  };
+  struct Count {
+    int bad = 0, split = 0, tracked = 0;
+  };
+  const auto count = [&](bool vote) {
+    TrackerOptions o;
+    o.legs_split_vote = vote;
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 80, script, &truth);
+    Count c;
+    for (std::size_t i = 35; i < rs.size(); ++i) {
+      c.tracked += rs[i].state == TrackState::kTracking ? 1 : 0;
+      c.split += rs[i].legs_split ? 1 : 0;
+      for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
+        c.bad += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
+      }
+    }
+    return c;
+  };
+  // Of 45 stride frames (180 knee and foot estimates): 16 estimates off by
+  // more than 10 cm with the vote, 160 without it.
+  const Count with = count(true);
+  EXPECT_EQ(with.tracked, 45);
+  EXPECT_GE(with.split, 35);
+  EXPECT_LE(with.bad, 30);
+  const Count without = count(false);
+  EXPECT_LE(without.split, 5);
+  EXPECT_GE(without.bad, 100);
+}
+
 TEST(Tracker, KeepsASwingingLegOffTheStanceLegBeforeTheCrotchIsMeasured) {
   // Running strides straight after initialisation, with no crotch measured
   // (so no split of the legs below it): each swinging calf moves 10-15 cm a
