@@ -96,6 +96,7 @@ void TrackerOptions::check() const {
   require(elbow_candidates >= 0 && elbow_candidates <= 360, "elbow_candidates",
           "must be in [0, 360]");
   require(elbow_outward_weight >= 0, "elbow_outward_weight", "must be >= 0");
+  require(elbow_outward_score >= 0, "elbow_outward_score", "must be >= 0 (samples per radius)");
   require(elbow_guess_weight >= 0, "elbow_guess_weight",
           "must be >= 0 (samples per circle radius)");
   require(collide_continuity_margin >= 0, "collide_continuity_margin", "must be >= 0 m");
@@ -1008,6 +1009,7 @@ Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
   // (the shoulder end lies in the torso, so the upper arm is sampled from
   // its middle); keep the best, near-ties to the one nearest the guess.
   const Vec3 e2 = u.cross(e1);
+  const Vec3 outward = unit_or(lateral - cur_.b2f, lateral);
   int best_score = -1;
   std::array<double, 360> score{};
   double best_value = -std::numeric_limits<double>::max();
@@ -1017,13 +1019,16 @@ Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
     const int s = arm_score(shoulder, e, hand);
     best_score = std::max(best_score, s);
     // The hull's evidence, less the distance from the forearm's own elbow
-    // (elbow_guess_weight samples per circle radius).
-    const double v = s - options_.elbow_guess_weight * (e - guess).norm() / r;
+    // (elbow_guess_weight samples per circle radius), plus the anatomical
+    // side (elbow_outward_score per radius out and back of the circle's
+    // centre: a hull bulge in front of an arm hanging against the torso
+    // scores the forward candidates as high).
+    const double v = s - options_.elbow_guess_weight * (e - guess).norm() / r +
+                     options_.elbow_outward_score * (e - centre).dot(outward) / r;
     score[static_cast<std::size_t>(k)] = v;
     best_value = std::max(best_value, v);
   }
   if (score_out != nullptr) *score_out = best_score;
-  const Vec3 outward = unit_or(lateral - cur_.b2f, lateral);
   Vec3 best = nearest;
   double best_d = std::numeric_limits<double>::max();
   for (int k = 0; k < n; ++k) {

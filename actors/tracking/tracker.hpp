@@ -95,6 +95,11 @@ struct TrackerOptions {
   // The candidates' hull score less this many samples per circle radius of
   // distance from the elbow on the forearm set's own axis (0 = the hull alone).
   double elbow_guess_weight = 2.0;
+  // Samples per circle radius the elbow's score gains for pointing outwards
+  // and backwards from the shoulder-hand line (anatomy: the forearm flexes
+  // forwards, so a bent arm's elbow points away from the body's front and
+  // midline); 0 = the hull and the forearm's elbow only.
+  double elbow_outward_score = 4.0;
   // Touching forearms: the paper's constant-forearm-length side test decides
   // only when the two assignments' distances to the previous hands differ
   // by less than this (m); a large value = always (the paper).

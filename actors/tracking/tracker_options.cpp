@@ -50,6 +50,7 @@ constexpr Named kFields[] = {
     {"elbow_candidates", &TrackerOptions::elbow_candidates},
     {"elbow_outward_weight", &TrackerOptions::elbow_outward_weight},
     {"elbow_guess_weight", &TrackerOptions::elbow_guess_weight},
+    {"elbow_outward_score", &TrackerOptions::elbow_outward_score},
     {"collide_continuity_margin", &TrackerOptions::collide_continuity_margin},
     {"arm_swap_margin", &TrackerOptions::arm_swap_margin},
     {"hands_outside_head", &TrackerOptions::hands_outside_head},
