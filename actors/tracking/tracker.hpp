@@ -90,8 +90,9 @@ struct TrackerOptions {
   int elbow_candidates = 32;
   // Near-ties also prefer an elbow out and back from the shoulder-hand line
   // (the side of a bent elbow); weight against the distance to the guess,
-  // both in circle radii. 0 = the guess alone.
-  double elbow_outward_weight = 1.0;
+  // both in circle radii. 0 = the guess alone (the default since the score
+  // itself weighs that side, elbow_outward_score).
+  double elbow_outward_weight = 0.0;
   // The candidates' hull score less this many samples per circle radius of
   // distance from the elbow on the forearm set's own axis (0 = the hull alone).
   double elbow_guess_weight = 2.0;
