@@ -296,27 +296,41 @@ Body build_body(const BodyPose& pose, const BodyOptions& options) {
                                  neck + 0.03 * s * head_up, 0.05 * gs, Material::kNeck,
                                  Joint::kNeck));
 
-  // Trunk: a chest and an abdomen ellipsoid bending at the chest point.
-  const Vector3d trunk = shoulder_c - pelvis;
-  Vector3d mid = pelvis + 0.55 * trunk;
+  // Trunk: a chest and an abdomen ellipsoid bending at the chest point,
+  // built up from the trunk's base. Skeletons put their root ("pelvis")
+  // joint where their author chose: the CMU mb and max skeletons 0.10-0.11 m
+  // above the hip joints' centre (s = 0.86), the daz one 2.6 cm below it,
+  // where an abdomen built from the root hung down between the thighs to
+  // 19 cm below the hip joints. The base is the root joint, raised along the
+  // trunk where needed to lie at least kBaseAboveHips · s above the hips.
+  constexpr double kBaseAboveHips = 0.1;
+  Vector3d base = pelvis;
+  {
+    const Vector3d hip_c = 0.5 * (hl + hr);
+    const Vector3d v = shoulder_c - hip_c;
+    const Vector3d up = v.norm() > 1e-6 ? v.normalized() : Vector3d::UnitZ();
+    base += std::max(0.0, kBaseAboveHips * s - (pelvis - hip_c).dot(up)) * up;
+  }
+  const Vector3d trunk = shoulder_c - base;
+  Vector3d mid = base + 0.55 * trunk;
   {
     // The chest point bends the spine; ignore it if it is far from the trunk
     // (a pose source that does not fill it).
     const Vector3d c = pose.chest;
     const double along =
-        trunk.squaredNorm() > 1e-12 ? (c - pelvis).dot(trunk) / trunk.squaredNorm() : -1;
-    if (along > 0.2 && along < 0.9 && (c - (pelvis + along * trunk)).norm() < 0.15 * s) mid = c;
+        trunk.squaredNorm() > 1e-12 ? (c - base).dot(trunk) / trunk.squaredNorm() : -1;
+    if (along > 0.2 && along < 0.9 && (c - (base + along * trunk)).norm() < 0.15 * s) mid = c;
   }
   const Vector3d up_chest =
       (shoulder_c - mid).norm() > 1e-6 ? (shoulder_c - mid).normalized() : Vector3d::UnitZ();
   const Vector3d up_abdomen =
-      (mid - pelvis).norm() > 1e-6 ? (mid - pelvis).normalized() : Vector3d::UnitZ();
+      (mid - base).norm() > 1e-6 ? (mid - base).normalized() : Vector3d::UnitZ();
   const Vector3d lat_chest = orthogonal_unit(sl - sr, up_chest, Vector3d::UnitY());
   const Vector3d lat_hips = orthogonal_unit(hl - hr, up_abdomen, lat_chest);
   const Vector3d fwd_chest = lat_chest.cross(up_chest);
   const Vector3d fwd_hips = lat_hips.cross(up_abdomen);
   const double chest_len = (shoulder_c - mid).norm();
-  const double abdomen_len = (mid - pelvis).norm();
+  const double abdomen_len = (mid - base).norm();
   const double shoulder_half = 0.5 * (sl - sr).norm();
   const double hip_half = 0.5 * (hl - hr).norm();
   body.primitives.push_back(
@@ -325,7 +339,7 @@ Body build_body(const BodyPose& pose, const BodyOptions& options) {
                          0.75 * chest_len + 0.07 * s),
                 Material::kShirt, Joint::kNeck));
   body.primitives.push_back(
-      ellipsoid(pelvis + 0.45 * abdomen_len * up_abdomen, fwd_hips, lat_hips, up_abdomen,
+      ellipsoid(base + 0.45 * abdomen_len * up_abdomen, fwd_hips, lat_hips, up_abdomen,
                 Vector3d(0.11 * gs, std::max(hip_half + 0.07 * s, 0.12 * s) * g,
                          0.62 * abdomen_len + 0.07 * s),
                 Material::kShirt, Joint::kPelvis));

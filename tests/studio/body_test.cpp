@@ -132,5 +132,24 @@ TEST(Body, SkinAlbedosAreSkinColoured) {
   }
 }
 
+TEST(Body, TrunkDoesNotHangBetweenTheThighsWhenTheRootIsLow) {
+  // Skeletons put their root ("pelvis") joint where their author chose: the
+  // Daz one lies 2.6 cm below the hip joints. The trunk is built from at
+  // least 0.1 stature above the hips, so the crotch stays where the thighs
+  // meet whatever the root.
+  for (const double below : {-0.10, 0.026}) {  // root 10 cm above / 2.6 cm below the hips
+    BodyPose pose = standing_pose(1.75);
+    const Vector3d hl = pose.joints[static_cast<std::size_t>(Joint::kHipL)];
+    const Vector3d hr = pose.joints[static_cast<std::size_t>(Joint::kHipR)];
+    const Vector3d hip_c = 0.5 * (hl + hr);
+    pose.joints[static_cast<std::size_t>(Joint::kPelvis)] = hip_c - Vector3d(0, 0, below);
+    const Body body = build_body(pose, BodyOptions{});
+    // Between the thighs, 12 cm below the hip joints: the gap between the legs.
+    EXPECT_FALSE(inside_body(body, hip_c - Vector3d(0, 0, 0.12))) << "root " << below << " m below";
+    // The abdomen still covers the hips.
+    EXPECT_TRUE(inside_body(body, hip_c + Vector3d(0, 0, 0.02))) << "root " << below << " m below";
+  }
+}
+
 }  // namespace
 }  // namespace hullcap
