@@ -1344,8 +1344,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     // The thigh set's far extremum is pulled by torso voxels outside the
     // cylinder (hips wider than R_torso); the pelvis frame gives a steadier
     // hip target, blended in by hip_prior_weight (see README).
-    const double hs = right ? options_.hip_half_width_ratio : -options_.hip_half_width_ratio;
-    const Vec3 prior = cur_.b + cur_.t2d * body_.hip_drop + cur_.l2r * hs * body_.stature;
+    const Vec3 prior = hip_prior(right);
     if (measuring_) {
       const Vec3 q = knee - cur_.b;
       knees_local_.emplace_back(q.dot(cur_.t2d), (right ? 1 : -1) * q.dot(cur_.l2r),
@@ -1361,6 +1360,21 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     return false;
   }
   return true;
+}
+
+Eigen::Vector3d Tracker::hip_prior(bool right) const {
+  const double hs = right ? options_.hip_half_width_ratio : -options_.hip_half_width_ratio;
+  return cur_.b + cur_.t2d * body_.hip_drop + cur_.l2r * hs * body_.stature;
+}
+
+bool Tracker::legs_lost() const {
+  if (options_.leg_reset_ratio <= 0) return false;
+  const double reach = options_.leg_reset_ratio * body_.thigh;
+  for (const bool right : {false, true}) {
+    const Vec3& knee = J(cur_.j, right ? Joint::kKneeR : Joint::kKneeL);
+    if ((knee - hip_prior(right)).norm() > reach) return true;
+  }
+  return false;
 }
 
 const Components& Tracker::label_below(double cut) {
@@ -1472,6 +1486,32 @@ bool Tracker::estimate(bool init, PoseResult& out) {
     prev_.j = cur_.j;
   }
   if (!fit_legs(init, out)) return false;
+  if (!init && legs_lost()) {
+    // Found again from the foot components, as at initialisation (which
+    // writes its coarse legs into prev_); kept as they were if the feet
+    // are joined on this frame.
+    const Pose cur = cur_;
+    const Joints15 prev = prev_.j;
+    const bool split = out.legs_split;
+    const auto reason = out.reason;
+    const bool measuring = measuring_;
+    measuring_ = false;  // this frame's legs were measured once already
+    out.legs_split = false;
+    out.legs_reset = fit_legs(true, out);
+    measuring_ = measuring;
+    if (out.legs_reset) {
+      // No motion to predict the next frame's legs from (leg_prediction).
+      for (Joint k : {Joint::kHipL, Joint::kKneeL, Joint::kFootL, Joint::kHipR, Joint::kKneeR,
+                      Joint::kFootR}) {
+        J(prev_.j, k) = J(cur_.j, k);
+      }
+    } else {
+      cur_ = cur;
+      prev_.j = prev;
+      out.legs_split = split;
+    }
+    out.reason = reason;
+  }
   return true;
 }
 

@@ -194,6 +194,11 @@ struct TrackerOptions {
   // tell their sides each go to the leg whose segments are nearer most of
   // their voxels (false: such frames fall back to voxel-by-voxel mapping).
   bool legs_split_vote = true;
+  // A knee farther than this times the thigh from its hip's prior (the
+  // pelvis frame's place) cannot hang from that hip: the legs were lost
+  // (one mapped onto the other in a stride) and are found again on this
+  // frame from the two foot components, as at initialisation. 0 = off.
+  double leg_reset_ratio = 1.5;
 
   // Loss of track and re-initialisation.
   int min_voxels = 200;  // fewer carved voxels: nobody there (state lost / init)
@@ -261,6 +266,7 @@ struct PoseResult {
   int torso_iterations = 0;
   int active_voxels = 0;
   bool legs_split = false;  // the legs came from their two components below the crotch
+  bool legs_reset = false;  // the legs were found again from the feet (leg_reset_ratio)
   bool arm_swap = false;    // the hands' sides were swapped by the arms' hull evidence
   int facing_fix = 0;       // D_b2f turned too far: 1 = sign turned back, 2 = previous kept
   const char* reason = "";  // why the frame is init / lost (static string)
@@ -307,6 +313,8 @@ class Tracker {
                                  const Eigen::Vector3d& axis, const Eigen::Vector3d& ref) const;
   bool fit_hands(bool init, PoseResult& out);
   void fit_shoulders();
+  [[nodiscard]] Eigen::Vector3d hip_prior(bool right) const;
+  [[nodiscard]] bool legs_lost() const;
   // score_out: the best candidate's arm_score (limb voxels hit).
   Eigen::Vector3d elbow_on_circle(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& hand,
                                   const Eigen::Vector3d& guess, const Eigen::Vector3d& lateral,

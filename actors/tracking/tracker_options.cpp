@@ -86,6 +86,7 @@ constexpr Named kFields[] = {
     {"leg_max_distance", &TrackerOptions::leg_max_distance},
     {"leg_prediction", &TrackerOptions::leg_prediction},
     {"legs_split_vote", &TrackerOptions::legs_split_vote},
+    {"leg_reset_ratio", &TrackerOptions::leg_reset_ratio},
     {"min_voxels", &TrackerOptions::min_voxels},
     {"max_edge_area", &TrackerOptions::max_edge_area},
     {"max_face_jump", &TrackerOptions::max_face_jump},

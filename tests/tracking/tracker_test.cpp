@@ -700,10 +700,11 @@ TEST(Tracker, KeepsASwingingLegOffTheStanceLegBeforeTheCrotchIsMeasured) {
     p.knee_flexion = {0.5 * std::max(0.0, -std::cos(ph)), 0.5 * std::max(0.0, std::cos(ph))};
     return p;
   };
-  const auto bad_legs = [&](double prediction) {
+  const auto bad_legs = [&](double prediction, double reset) {
     TrackerOptions o;
     o.measure_crotch = false;
     o.leg_prediction = prediction;
+    o.leg_reset_ratio = reset;
     Tracker tracker(o);
     std::vector<BodyPose> truth;
     const auto rs = run(tracker, g, 40, script, &truth);
@@ -719,9 +720,13 @@ TEST(Tracker, KeepsASwingingLegOffTheStanceLegBeforeTheCrotchIsMeasured) {
   };
   // Of 152 knee and foot estimates, 13-22 miss by more than 10 cm at the
   // deepest flexion with prediction 0.25-1 (the bent knee's place); without
-  // it the calves swap and 85 miss.
-  EXPECT_LE(bad_legs(TrackerOptions{}.leg_prediction), 30);
-  EXPECT_GE(bad_legs(0), 50);
+  // it the calves swap and 85 miss (with the legs' reset off, which finds
+  // swapped legs again: see the next test).
+  const TrackerOptions d;
+  EXPECT_LE(bad_legs(d.leg_prediction, d.leg_reset_ratio), 30);
+  EXPECT_GE(bad_legs(0, 0), 50);
+  // The reset alone finds the swapped calves again from the feet.
+  EXPECT_LE(bad_legs(0, d.leg_reset_ratio), 40);
 }
 
 TEST(Tracker, FacingTurnsAtMostTheMaximumStepPerFrame) {
