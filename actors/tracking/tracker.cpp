@@ -101,6 +101,8 @@ void TrackerOptions::check() const {
           "must be >= 0 (samples per circle radius)");
   require(collide_continuity_margin >= 0, "collide_continuity_margin", "must be >= 0 m");
   require(arm_swap_margin >= 0, "arm_swap_margin", "must be >= 0 samples");
+  require(leg_reset_ratio == 0 || (leg_reset_ratio >= 1 && leg_reset_ratio <= 10),
+          "leg_reset_ratio", "must be 0 (off) or in [1, 10] (thigh lengths)");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
           "must be in [0, 0.3) (of L_stat)");

@@ -790,7 +790,9 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
   for (auto bad : {+[](TrackerOptions& x) { x.min_skin_area = -1; },
                    +[](TrackerOptions& x) { x.elbow_candidates = -1; },
                    +[](TrackerOptions& x) { x.reach_slack = 0; },
-                   +[](TrackerOptions& x) { x.head_axis_max_step = 0; }}) {
+                   +[](TrackerOptions& x) { x.head_axis_max_step = 0; },
+                   +[](TrackerOptions& x) { x.leg_reset_ratio = -1; },
+                   +[](TrackerOptions& x) { x.leg_reset_ratio = 0.5; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
