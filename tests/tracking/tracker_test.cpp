@@ -721,7 +721,7 @@ TEST(Tracker, KeepsASwingingLegOffTheStanceLegBeforeTheCrotchIsMeasured) {
   // Of 152 knee and foot estimates, 13-22 miss by more than 10 cm at the
   // deepest flexion with prediction 0.25-1 (the bent knee's place); without
   // it the calves swap and 85 miss (with the legs' reset off, which finds
-  // swapped legs again: see the next test).
+  // swapped legs again: see the last check).
   const TrackerOptions d;
   EXPECT_LE(bad_legs(d.leg_prediction, d.leg_reset_ratio), 30);
   EXPECT_GE(bad_legs(0, 0), 50);
