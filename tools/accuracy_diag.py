@@ -2,8 +2,11 @@
 """Tracker diagnostics on the accuracy clips (tools/accuracy_report.py's takes).
 
   tools/accuracy_diag.py run TAG [--grid 128] [--noise 0] [--set name=value ...] [--log]
+                                 [--clip-set report|held-out]
       replays the clips with tracker options (`hullcap run --tracker-set`), writes
-      WORK/diag/TAG_g<grid>_n<noise>/<clip>/, prints MPJPE per clip, per joint, mean
+      WORK/diag/TAG_g<grid>_n<noise>/<clip>/, prints MPJPE per clip, per joint, mean.
+      The clips are the report's (default), or every other clip under --clips
+      (held-out: a check that a change tuned on the report's clips carries over)
   tools/accuracy_diag.py bias OUT [--clip SUBSTR]
       per joint: median and 90th-percentile error, the mean signed error in the
       truth's body frame (f = forward, l = subject's left, u = up) and the mean
@@ -47,6 +50,18 @@ def render(hullcap, clips_dir, work, clip, noise, seconds):
     return take
 
 
+def held_out(clips_dir):
+    """Every BVH clip under clips_dir that the report does not use."""
+    found = []
+    for root, _, files in os.walk(clips_dir):
+        for f in files:
+            if f.endswith(".bvh"):
+                rel = os.path.relpath(os.path.join(root, f), clips_dir)
+                if rel not in CLIPS:
+                    found.append(rel)
+    return sorted(found)
+
+
 def cmd_run(a):
     out_root = os.path.join(a.work, "diag", f"{a.tag}_g{a.grid}_n{a.noise:g}")
 
@@ -69,8 +84,9 @@ def cmd_run(a):
         with open(js) as f:
             return clip, json.load(f)
 
+    clips = CLIPS if a.clip_set == "report" else held_out(a.clips)
     with ThreadPoolExecutor(a.jobs) as ex:
-        res = list(ex.map(one, CLIPS))
+        res = list(ex.map(one, clips))
     for clip, ev in res:
         print(f"{clip:16s} {ev['mpjpe_mm']:6.1f}  pck100={ev['pck100']:.3f} "
               f"lost={ev['lost_frames']}")
@@ -191,6 +207,7 @@ def main():
     r.add_argument("--set", action="append", default=[], help="tracker option name=value")
     r.add_argument("--log", action="store_true", help="also write tracker.jsonl")
     r.add_argument("--jobs", type=int, default=2)
+    r.add_argument("--clip-set", choices=["report", "held-out"], default="report")
     b = sp.add_parser("bias")
     b.add_argument("out")
     b.add_argument("--clip", default="")

@@ -104,6 +104,8 @@ void TrackerOptions::check() const {
   require(leg_reset_ratio == 0 || (leg_reset_ratio >= 1 && leg_reset_ratio <= 10),
           "leg_reset_ratio", "must be 0 (off) or in [1, 10] (thigh lengths)");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
+  require(leg_length_quantile >= 0 && leg_length_quantile <= 1, "leg_length_quantile",
+          "must be in [0, 1] (0 = off)");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
           "must be in [0, 0.3) (of L_stat)");
   require(pelvis_above_crotch_ratio > -0.2 && pelvis_above_crotch_ratio < 0.3,
@@ -259,6 +261,17 @@ void Tracker::set_body(double stature) {
     const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
     std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
     body_.foot_reach = *q;
+  }
+  if (o.leg_length_quantile > 0 && body_.crotch_drop > 0 && feet_local_.size() >= 8) {
+    const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, 0);
+    tmp_widths_.clear();
+    for (const Vec3& f : feet_local_) tmp_widths_.push_back((f - hip).norm());
+    const auto q = tmp_widths_.begin() +
+                   static_cast<std::ptrdiff_t>(o.leg_length_quantile * (tmp_widths_.size() - 1));
+    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+    const double leg = std::clamp(*q, 0.42 * stature, 0.64 * stature);
+    body_.thigh = leg * o.thigh_ratio / (o.thigh_ratio + o.calf_ratio);
+    body_.calf = leg * o.calf_ratio / (o.thigh_ratio + o.calf_ratio);
   }
   if (o.measure_thigh && body_.crotch_drop > 0 && knees_local_.size() >= 8) {
     const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, 0);
@@ -1348,9 +1361,11 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     // hip target, blended in by hip_prior_weight (see README).
     const Vec3 prior = hip_prior(right);
     if (measuring_) {
+      const double out_sign = right ? 1 : -1;
       const Vec3 q = knee - cur_.b;
-      knees_local_.emplace_back(q.dot(cur_.t2d), (right ? 1 : -1) * q.dot(cur_.l2r),
-                                q.dot(cur_.b2f));
+      knees_local_.emplace_back(q.dot(cur_.t2d), out_sign * q.dot(cur_.l2r), q.dot(cur_.b2f));
+      const Vec3 f = foot - cur_.b;
+      feet_local_.emplace_back(f.dot(cur_.t2d), out_sign * f.dot(cur_.l2r), f.dot(cur_.b2f));
     }
     const double w = options_.hip_prior_weight;
     const Vec3 target = (1 - w) * hip_far + w * prior;
@@ -1548,6 +1563,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
       arm_frames_ = 0;
       crotch_drops_.clear();
       knees_local_.clear();
+      feet_local_.clear();
       foot_reaches_.clear();
       set_body(stature_now_);
       measuring_ = true;

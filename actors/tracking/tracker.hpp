@@ -132,6 +132,11 @@ struct TrackerOptions {
   double pelvis_above_crotch_ratio = 0.095;  // / L_stat
   double hip_above_crotch_ratio = 0.07;      // / L_stat
   bool measure_thigh = false;  // thigh length: median hips' prior to knee, refine frames
+  // Leg length (hip to ankle, thigh + calf) from the hips' prior to the
+  // sole-anchored ankles over the refine frames: this quantile of the
+  // distances (a straight leg reaches farthest; bent knees shorten it).
+  // The split keeps thigh_ratio : calf_ratio. 0 = off (the fixed ratios).
+  double leg_length_quantile = 0.8;
 
   // Initialisation: the head sphere must be at least this full of hull
   // voxels (fraction of its volume; hull input only), which tells the face
@@ -369,8 +374,9 @@ class Tracker {
   // Knees in the torso frame (along D_t2d from B, outwards, forwards) over
   // the refine frames, for the thigh length from the hips' prior.
   std::vector<Eigen::Vector3d> knees_local_;
-  std::vector<double> foot_reaches_;  // feet on upright shanks over the refine frames
-  bool measuring_ = false;            // this frame is one of the refine frames
+  std::vector<Eigen::Vector3d> feet_local_;  // ankles, the same frame, for the leg length
+  std::vector<double> foot_reaches_;         // feet on upright shanks over the refine frames
+  bool measuring_ = false;                   // this frame is one of the refine frames
   Pose prev_{};
   Pose cur_{};
   Joints15 last_good_{};  // joints of the last tracked frame

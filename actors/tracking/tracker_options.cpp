@@ -28,6 +28,7 @@ constexpr Named kFields[] = {
     {"forearm_ratio", &TrackerOptions::forearm_ratio},
     {"arm_ratio", &TrackerOptions::arm_ratio},
     {"thigh_ratio", &TrackerOptions::thigh_ratio},
+    {"leg_length_quantile", &TrackerOptions::leg_length_quantile},
     {"calf_ratio", &TrackerOptions::calf_ratio},
     {"reach_ratio", &TrackerOptions::reach_ratio},
     {"feet_height_ratio", &TrackerOptions::feet_height_ratio},

@@ -182,9 +182,20 @@ void expect_tracked_well(const std::vector<PoseResult>& rs, const std::vector<Bo
   }
 }
 
+// The puppet's hips lie 0.023 h above the crotch it shows (the studio's
+// bodies 0.03-0.05 L, the tracker's default 0.07 L, tuned on them), so its
+// legs measured from the hips' prior come out 9 cm long. Tests of something
+// else than the legs' length keep the fixed leg ratios, which are the
+// puppet's own (MeasuresTheLegLengthFromTheHipsToTheSoles covers that).
+TrackerOptions fixed_legs() {
+  TrackerOptions o;
+  o.leg_length_quantile = 0;
+  return o;
+}
+
 TEST(Tracker, FollowsArmsRaisingSideways) {
   const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker;
+  Tracker tracker(fixed_legs());
   std::vector<BodyPose> truth;
   const auto rs = run(
       tracker, g, 40,
@@ -200,7 +211,7 @@ TEST(Tracker, FollowsArmsRaisingSideways) {
 
 TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
   const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker;
+  Tracker tracker(fixed_legs());
   std::vector<BodyPose> truth;
   const auto rs = run(
       tracker, g, 40,
@@ -215,7 +226,7 @@ TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
 
 TEST(Tracker, FollowsWalkingSteps) {
   const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker;
+  Tracker tracker(fixed_legs());
   std::vector<BodyPose> truth;
   const auto rs = run(
       tracker, g, 60,
@@ -289,7 +300,7 @@ std::vector<PoseResult> run_hidden_hand(const TrackerOptions& o, bool face_piece
 
 TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
   std::vector<BodyPose> truth;
-  const auto rs = run_hidden_hand({}, false, truth);
+  const auto rs = run_hidden_hand(fixed_legs(), false, truth);
   EXPECT_EQ(rs[15].hands, HandsCase::kOne);
   EXPECT_TRUE(rs[15].tracked[static_cast<std::size_t>(idx(Joint::kHandR))]);
   EXPECT_EQ(rs[30].hands, HandsCase::kTwoDistinct);
@@ -316,7 +327,7 @@ TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
 
 TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
   const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker;
+  Tracker tracker(fixed_legs());
   std::vector<BodyPose> truth;
   const auto rs = run(
       tracker, g, 70,
@@ -541,7 +552,7 @@ TEST(Tracker, MeasuresTheCrotchAndPlacesThePelvisFromIt) {
   // Legs apart: the gap between them is seen below the torso, and the
   // pelvis and hips follow it rather than the fixed ratio from B.
   const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker;
+  Tracker tracker(fixed_legs());
   std::vector<BodyPose> truth;
   const auto rs = run(
       tracker, g, 35,
@@ -569,6 +580,42 @@ TEST(Tracker, MeasuresTheCrotchAndPlacesThePelvisFromIt) {
   ASSERT_EQ(rp.back().state, TrackState::kTracking);
   EXPECT_EQ(rp.back().body.crotch_drop, 0);
   EXPECT_NEAR(rp.back().body.pelvis_drop, fixed.pelvis_ratio * rp.back().body.stature, 1e-9);
+}
+
+TEST(Tracker, MeasuresTheLegLengthFromTheHipsToTheSoles) {
+  // Fixed ratios 12 % short of the puppet's legs (thigh + calf = 0.54 h):
+  // the leg length is measured over the refine frames as the hips' prior's
+  // reach to the sole-anchored ankles, and the knees and hips follow it.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.hip_abduction = {0.12, 0.12};
+    p.hip_flexion = {0.1 * std::sin(0.3 * i), -0.1 * std::sin(0.3 * i)};
+    return p;
+  };
+  TrackerOptions o;
+  o.thigh_ratio = 0.22;
+  o.calf_ratio = 0.255;
+  o.hip_above_crotch_ratio = 0.023;  // the puppet's (see fixed_legs)
+  Tracker measured(o);
+  std::vector<BodyPose> truth;
+  const auto rs = run(measured, g, 40, script, &truth);
+  const PoseResult& last = rs.back();
+  ASSERT_EQ(last.state, TrackState::kTracking) << describe(last, truth.back());
+  const double h = 1.75;  // PuppetParams' height
+  const double leg = last.body.thigh + last.body.calf;
+  EXPECT_NEAR(leg, 0.54 * h, 0.03);
+  EXPECT_NEAR(last.body.thigh / leg, 0.22 / 0.475, 1e-9);  // the ratios' split
+  for (Joint k : {Joint::kKneeL, Joint::kKneeR, Joint::kHipL, Joint::kHipR}) {
+    EXPECT_LT(joint_error(last, truth.back(), idx(k)), 0.05) << describe(last, truth.back());
+  }
+  // Off: the fixed ratios' short legs, and knees far off.
+  o.leg_length_quantile = 0;
+  Tracker fixed(o);
+  const auto rf = run(fixed, g, 40, script);
+  ASSERT_EQ(rf.back().state, TrackState::kTracking);
+  EXPECT_NEAR(rf.back().body.thigh + rf.back().body.calf, 0.475 * rf.back().body.stature, 1e-9);
+  EXPECT_GT(joint_error(rf.back(), truth.back(), idx(Joint::kKneeL)), 0.05);
 }
 
 TEST(Tracker, FindsTheAnkleOfAPointedFoot) {
