@@ -698,6 +698,7 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   }
   cur_.b = c - axis * rj;
   J(cur_.j, Joint::kNeck) = cur_.b;
+  cur_.face_offset = face_c - c;
   cur_.b2f = face_direction(face_c, c, axis, init ? Vec3(face_c - c) : prev_.b2f);
   deactivate(set_a_);
   return true;
@@ -763,6 +764,7 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
       cur_.b2f = n;
     }
   }
+  cur_.facing_held = 0;
   if (!init) {
     // A body turns a few degrees per frame: a larger turn is a sign taken
     // from a reference nearly orthogonal to the fit, or a bad fit.
@@ -770,10 +772,26 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
     const double c = cur_.b2f.dot(before);
     const double lim = std::cos(options_.facing_max_step);
     if (c < lim) {
-      out.facing_fix = -c >= lim ? 1 : 2;
-      cur_.b2f = -c >= lim ? Vec3(-cur_.b2f) : before;
+      // Held back on the frame before as well, and this fit within a step
+      // of that one's: the fits follow a turn faster than the previous
+      // direction could (a spin), so the held direction is the stale one.
+      const Vec3 last = orthogonal_unit(prev_.b2f_fit, d, cur_.b2f);
+      const double a = cur_.b2f.dot(last);
+      if (options_.facing_recover && prev_.facing_held > 0 && std::abs(a) >= lim) {
+        // Its sign: the face lies in front of the head's centre (the fits'
+        // signs came from the stale direction), else that fit's.
+        out.facing_fix = 3;
+        const double front = cur_.face_offset.dot(cur_.b2f);
+        if (std::abs(front) > 0.2 * body_.head_radius ? front < 0 : a < 0) cur_.b2f = -cur_.b2f;
+      } else {
+        out.facing_fix = -c >= lim ? 1 : 2;
+        cur_.b2f_fit = cur_.b2f;
+        cur_.b2f = -c >= lim ? Vec3(-cur_.b2f) : before;
+        if (out.facing_fix == 2) cur_.facing_held = prev_.facing_held + 1;
+      }
     }
   }
+  if (out.facing_fix != 2) cur_.b2f_fit = cur_.b2f;
   cur_.l2r = unit_or(d.cross(cur_.b2f), prev_.l2r);
   deactivate(set_b_);
   return true;

@@ -157,6 +157,11 @@ struct TrackerOptions {
   // bad fit (a body turns at most a few degrees per frame): the turned-back
   // direction is taken if it is within the step, else the previous one.
   double facing_max_step = 0.7;
+  // A fit held back by that step on the frame before and again now, within
+  // a step of the last held-back fit, is taken (sign from that fit): a fast
+  // turn (a spin) outruns the held direction, and holding it would keep
+  // the facing and the hands' sides stale for the rest of the turn.
+  bool facing_recover = true;
   double epsilon_head = 0.001;  // m: head sphere centre step that ends the fit
   // rad: a head axis turning more than this from the previous frame's (from
   // the vertical at initialisation) is noise; the previous one is kept.
@@ -273,7 +278,8 @@ struct PoseResult {
   bool legs_split = false;  // the legs came from their two components below the crotch
   bool legs_reset = false;  // the legs were found again from the feet (leg_reset_ratio)
   bool arm_swap = false;    // the hands' sides were swapped by the arms' hull evidence
-  int facing_fix = 0;       // D_b2f turned too far: 1 = sign turned back, 2 = previous kept
+  int facing_fix = 0;       // D_b2f turned too far: 1 = sign turned back, 2 = previous kept,
+                            // 3 = taken (two fits in a row agree: facing_recover)
   const char* reason = "";  // why the frame is init / lost (static string)
   Anthropometry body{};
   Eigen::Vector3d back_to_front = Eigen::Vector3d::Zero();  // D_b2f
@@ -308,6 +314,10 @@ class Tracker {
     Eigen::Vector3d b = Eigen::Vector3d::Zero();  // paper's B (before the neck offset)
     Eigen::Vector3d p = Eigen::Vector3d::Zero();  // lower cap centre of the torso cylinder
     std::array<int, kNumJoints> carried{};        // frames each joint has been carried over
+    Eigen::Vector3d b2f_fit =
+        Eigen::Vector3d::UnitX();  // the torso's D_b2f fit, before the step test
+    int facing_held = 0;           // frames in a row whose fit the step test held back
+    Eigen::Vector3d face_offset = Eigen::Vector3d::Zero();  // face centroid - head centre
   };
 
   bool load(const TrackerInput& in, PoseResult& out);

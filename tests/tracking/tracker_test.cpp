@@ -345,6 +345,38 @@ TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
   EXPECT_LT(last.back_to_front.x(), -0.9);
 }
 
+TEST(Tracker, TakesTheFacingAgainAfterATurnFasterThanTheStep) {
+  // The body turns 60 degrees between two frames (more than facing_max_step,
+  // 40 degrees) and stays turned: the first fit is held back, the second
+  // agrees with it and is taken. Holding on would keep the facing stale.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.yaw = i < 15 ? 0.0 : 1.05;
+    p.arm_abduction = {0.5, 0.5};
+    return p;
+  };
+  const auto facing_error = [](const PoseResult& r) {
+    return std::acos(std::clamp(
+        r.back_to_front.dot(Eigen::Vector3d(std::cos(1.05), std::sin(1.05), 0)), -1.0, 1.0));
+  };
+  Tracker tracker(fixed_legs());
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 25, script, &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  EXPECT_EQ(rs[15].facing_fix, 2);
+  EXPECT_EQ(rs[16].facing_fix, 3);
+  EXPECT_LT(facing_error(rs.back()), 0.15);
+  EXPECT_TRUE(sides_kept(rs.back(), truth.back())) << describe(rs.back(), truth.back());
+  // Off: the facing before the turn is kept.
+  TrackerOptions o = fixed_legs();
+  o.facing_recover = false;
+  Tracker held(o);
+  const auto rh = run(held, g, 25, script);
+  ASSERT_EQ(rh.back().state, TrackState::kTracking);
+  EXPECT_GT(facing_error(rh.back()), 0.7);
+}
+
 TEST(Tracker, FindsTheElbowsOfBentArmsHangingAtTheSides) {
   // Upper arms against the torso, forearms forward: the forearm sphere holds
   // torso voxels, and the elbow must come from the two arm lengths and the
