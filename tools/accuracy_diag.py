@@ -90,11 +90,15 @@ def cmd_run(a):
     for clip, ev in res:
         print(f"{clip:16s} {ev['mpjpe_mm']:6.1f}  pck100={ev['pck100']:.3f} "
               f"lost={ev['lost_frames']}")
-    n = len(res)
+    # A clip with no estimate at all has no MPJPE (eval's 0): it counts in
+    # the PCK mean (as 0) but not in the MPJPE means.
+    est = [(c, ev) for c, ev in res if ev["pck100"] > 0 or ev["mpjpe_mm"] > 0]
+    n, m = len(res), max(1, len(est))
     print("joints: " + " ".join(
-        f"{j}={sum(ev['joints'][j]['mpjpe_mm'] for _, ev in res) / n:.0f}" for j in JOINTS))
-    print(f"MEAN {a.tag} g{a.grid} n{a.noise:g}: {sum(ev['mpjpe_mm'] for _, ev in res) / n:.2f} mm "
-          f"pck100={sum(ev['pck100'] for _, ev in res) / n:.3f}  -> {out_root}")
+        f"{j}={sum(ev['joints'][j]['mpjpe_mm'] for _, ev in est) / m:.0f}" for j in JOINTS))
+    print(f"MEAN {a.tag} g{a.grid} n{a.noise:g}: {sum(ev['mpjpe_mm'] for _, ev in est) / m:.2f} mm "
+          f"pck100={sum(ev['pck100'] for _, ev in res) / n:.3f}"
+          f"{'' if len(est) == n else f' ({n - len(est)} clip(s) without estimates)'}  -> {out_root}")
 
 
 def sub(p, q):

@@ -153,6 +153,7 @@ void Tracker::reset() {
   have_track_ = false;
   ever_tracked_ = false;
   frames_since_init_ = 0;
+  have_measured_body_ = false;
   filter_.reset();
   face_ = {};
 }
@@ -876,7 +877,7 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
     forearm_set(h0, f0);
     forearm_set(h1, f1);
     const bool collide = intersects(f0, f1);
-    if (init && collide) {
+    if (init && collide && !warm_init_) {
       out.reason = "forearms not distinct (initialisation needs two)";
       return false;
     }
@@ -925,7 +926,9 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       deactivate(f1);
       out.hands = HandsCase::kTwoDistinct;
     } else {
-      // Point-to-line split of both forearms by the previous elbows.
+      // Point-to-line split of both forearms by the previous elbows; at a
+      // (warm) initialisation, which has none, by the plane halfway
+      // between the hands.
       set_union(f0, f1, set_b_);
       set_d_.clear();
       set_e_.clear();
@@ -933,9 +936,12 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       const Point3f hlf = hl.cast<float>();
       const Point3f erf = per.cast<float>();
       const Point3f elf = pel.cast<float>();
+      const Point3f mid = 0.5F * (hrf + hlf);
+      const Point3f across = hrf - hlf;
       for (std::uint32_t k : set_b_) {
-        const bool right =
-            distance_to_segment_sq(pts_[k], hrf, erf) < distance_to_segment_sq(pts_[k], hlf, elf);
+        const bool right = init ? (pts_[k] - mid).dot(across) > 0
+                                : distance_to_segment_sq(pts_[k], hrf, erf) <
+                                      distance_to_segment_sq(pts_[k], hlf, elf);
         (right ? set_d_ : set_e_).push_back(k);
       }
       er = elbow_from(set_d_, hr);
@@ -945,18 +951,21 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
     }
     seen_l = seen_r = true;
   } else if (hands.count() == 1) {
-    if (init) {
+    if (init && !warm_init_) {
       out.reason = "one hand blob (initialisation needs two distinct hands)";
       return false;
     }
     const Vec3 h = hand_centre(0);
-    const bool joined = hand_distance(0, phl) < options_.join_distance &&
-                        hand_distance(0, phr) < options_.join_distance;
+    // A warm initialisation has no previous hands: its one blob is both
+    // hands joined (a single hand seen is not enough to start from).
+    const bool joined = init || (hand_distance(0, phl) < options_.join_distance &&
+                                 hand_distance(0, phr) < options_.join_distance);
     forearm_set(h, set_b_);
     if (joined) {
       hl = hr = h;
-      // Split by the plane through the hands orthogonal to [E_r, E_l].
-      const Point3f n = unit_or(per - pel, cur_.l2r).cast<float>();
+      // Split by the plane through the hands orthogonal to [E_r, E_l]
+      // (to D_l2r at a warm initialisation).
+      const Point3f n = (init ? cur_.l2r : unit_or(per - pel, cur_.l2r)).cast<float>();
       const Point3f hf = h.cast<float>();
       set_d_.clear();
       set_e_.clear();
@@ -1571,9 +1580,22 @@ PoseResult Tracker::update(const TrackerInput& in) {
   out.state = ever_tracked_ ? TrackState::kLost : TrackState::kInit;
   bool ok = load(in, out);
   if (ok && !have_track_) {
+    warm_init_ = options_.warm_reinit && have_measured_body_ &&
+                 std::abs(stature_now_ - measured_body_.stature) < 0.05 * measured_body_.stature;
     if (stature_now_ < options_.min_stature || stature_now_ > options_.max_stature) {
       out.reason = "height out of range for the initialisation pose";
       ok = false;
+    } else if (warm_init_) {
+      body_ = measured_body_;
+      measuring_ = false;
+      ok = estimate(true, out);
+      out.warm_init = ok;
+      if (ok) {
+        for (std::size_t b = 0; b < kBones.size(); ++b) {
+          bone_ref_[b] = (J(cur_.j, kBones[b][1]) - J(cur_.j, kBones[b][0])).norm();
+        }
+        filter_.reset();
+      }
     } else {
       shoulder_widths_.clear();
       shoulder_tops_.clear();
@@ -1592,11 +1614,13 @@ PoseResult Tracker::update(const TrackerInput& in) {
         }
         frames_since_init_ = 0;
         stature_sum_ = 0;
+        have_measured_body_ = false;
         shoulder_widths_.clear();
         shoulder_tops_.clear();
         filter_.reset();
       }
     }
+    warm_init_ = false;
   } else if (ok) {
     measuring_ = frames_since_init_ < options_.refine_frames;
     ok = estimate(false, out);
@@ -1639,6 +1663,10 @@ PoseResult Tracker::update(const TrackerInput& in) {
       // refined (the shoulders' width and the pelvis move to the subject's).
       for (std::size_t b = 0; b < kBones.size(); ++b) {
         bone_ref_[b] = (J(cur_.j, kBones[b][1]) - J(cur_.j, kBones[b][0])).norm();
+      }
+      if (frames_since_init_ == options_.refine_frames) {
+        measured_body_ = body_;
+        have_measured_body_ = true;
       }
     }
   } else {

@@ -222,6 +222,15 @@ struct TrackerOptions {
   double max_stature = 2.3;      // m
   int max_carry_frames = 15;     // frames a hidden hand / leg keeps its last estimate as tracked
   int refine_frames = 30;        // frames after init over which L_stat is averaged
+  // Beyond the paper: after a loss, a person about as tall as the body
+  // measured over a whole refine period (within 5 %) is taken to be that
+  // person again: the measured body is kept, and the initialisation takes
+  // touching forearms (each hand's side of the plane between the hands;
+  // sides still from D_l2r) and joined hands (one blob, its forearms split
+  // by the plane across D_l2r), which the paper's two distinct forearms
+  // would refuse for as long as the hands stay near each other (a dance
+  // hold).
+  bool warm_reinit = true;
 
   bool filter = false;  // One-Euro smoothing of the output joints (off for evaluation)
   OneEuroOptions one_euro{};
@@ -277,6 +286,7 @@ struct PoseResult {
   int active_voxels = 0;
   bool legs_split = false;  // the legs came from their two components below the crotch
   bool legs_reset = false;  // the legs were found again from the feet (leg_reset_ratio)
+  bool warm_init = false;   // initialised again with the measured body (warm_reinit)
   bool arm_swap = false;    // the hands' sides were swapped by the arms' hull evidence
   int facing_fix = 0;       // D_b2f turned too far: 1 = sign turned back, 2 = previous kept,
                             // 3 = taken (two fits in a row agree: facing_recover)
@@ -369,6 +379,9 @@ class Tracker {
 
   TrackerOptions options_;
   Anthropometry body_{};
+  Anthropometry measured_body_{};  // body_ at the end of the last complete refine period
+  bool have_measured_body_ = false;
+  bool warm_init_ = false;  // this initialisation keeps measured_body_ (warm_reinit)
   bool have_track_ = false;
   bool ever_tracked_ = false;
   int frames_since_init_ = 0;

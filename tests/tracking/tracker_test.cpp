@@ -442,6 +442,52 @@ TEST(Tracker, FlagsAnEmptyVolumeAndRecovers) {
   EXPECT_EQ(tracker.update(f.input(g, 2)).state, TrackState::kTracking);
 }
 
+TEST(Tracker, InitialisesAgainWithJoinedHandsOnceTheBodyIsMeasured) {
+  // Tracked over a whole refine period, then an empty volume (lost), then
+  // the person back with the hands joined in front: the paper's
+  // initialisation needs two distinct forearms; the warm one takes the
+  // measured body and the joined hands.
+  const GridSpec g = GridSpec::default_volume(128);
+  PuppetParams hold;  // arms forward, hands joined in front
+  hold.arm_flexion = {1.2, 1.2};
+  hold.arm_abduction = {-0.5, -0.5};
+  hold.elbow_flexion = {0, 0};
+  const auto play = [&](Tracker& tracker, std::vector<PoseResult>& rs) {
+    Frame f;
+    voxelise_body(puppet_pose({}), g, f.sets);
+    for (int i = 0; i < 35; ++i) rs.push_back(tracker.update(f.input(g, i)));
+    const Occupancy empty(g);
+    rs.push_back(tracker.update(TrackerInput{g, &empty, {}, {}, 35}));
+    voxelise_body(puppet_pose(hold), g, f.sets);
+    for (int i = 36; i < 40; ++i) rs.push_back(tracker.update(f.input(g, i)));
+  };
+  Tracker warm(fixed_legs());
+  std::vector<PoseResult> rs;
+  play(warm, rs);
+  ASSERT_EQ(rs[34].state, TrackState::kTracking);
+  EXPECT_EQ(rs[35].state, TrackState::kLost);
+  ASSERT_EQ(rs[36].state, TrackState::kTracking) << rs[36].reason;
+  EXPECT_TRUE(rs[36].warm_init);
+  EXPECT_EQ(rs[36].hands, HandsCase::kJoined);
+  EXPECT_EQ(rs[36].body.arm, rs[34].body.arm);  // the measured body, kept
+  EXPECT_EQ(rs[36].body.shoulder_half_width, rs[34].body.shoulder_half_width);
+  const BodyPose truth = puppet_pose(hold);
+  for (Joint k : {Joint::kHandL, Joint::kHandR, Joint::kElbowL, Joint::kElbowR}) {
+    EXPECT_LT(joint_error(rs.back(), truth, idx(k)), 0.06)
+        << kJointNames[static_cast<std::size_t>(idx(k))] << " " << describe(rs.back(), truth);
+  }
+  EXPECT_TRUE(sides_kept(rs.back(), truth)) << describe(rs.back(), truth);
+  // Off: the paper's initialisation waits for distinct forearms.
+  TrackerOptions o = fixed_legs();
+  o.warm_reinit = false;
+  Tracker cold(o);
+  std::vector<PoseResult> rc;
+  play(cold, rc);
+  EXPECT_EQ(rc.back().state, TrackState::kLost);
+  EXPECT_NE(std::string(rc.back().reason).find("one hand blob"), std::string::npos)
+      << rc.back().reason;
+}
+
 TEST(Tracker, StaysInInitUntilTheAssumptionsHold) {
   const GridSpec g = GridSpec::default_volume(64);
   Tracker tracker;
