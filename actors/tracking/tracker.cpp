@@ -104,6 +104,8 @@ void TrackerOptions::check() const {
   require(leg_reset_ratio == 0 || (leg_reset_ratio >= 1 && leg_reset_ratio <= 10),
           "leg_reset_ratio", "must be 0 (off) or in [1, 10] (thigh lengths)");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
+  require(face_sign_margin >= 0 && face_sign_margin <= 1, "face_sign_margin",
+          "must be in [0, 1] (head radii; 0 = off)");
   require(leg_length_quantile >= 0 && leg_length_quantile <= 1, "leg_length_quantile",
           "must be in [0, 1] (0 = off)");
   require(hip_drop_ratio >= 0 && hip_drop_ratio < 0.3, "hip_drop_ratio",
@@ -550,6 +552,12 @@ Eigen::Vector3d Tracker::face_direction(const Vec3& face_c, const Vec3& head_c, 
   Vec3 n = orthogonal_unit(fi.axes.col(2), axis, paper);
   // Sign: the previous direction while tracking (a body does not turn
   // half-way round in a frame), the centroid direction at initialisation.
+  const double front = (face_c - head_c).dot(n);
+  if (!init && options_.face_sign_margin > 0 &&
+      std::abs(front) > options_.face_sign_margin * body_.head_radius) {
+    if (front < 0) n = -n;
+    return n;
+  }
   if (n.dot(init ? paper : orthogonal_unit(ref, axis, paper)) < 0) n = -n;
   return n;
 }
@@ -783,7 +791,8 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
         // signs came from the stale direction), else that fit's.
         out.facing_fix = 3;
         const double front = cur_.face_offset.dot(cur_.b2f);
-        if (std::abs(front) > 0.2 * body_.head_radius ? front < 0 : a < 0) cur_.b2f = -cur_.b2f;
+        const double margin = options_.face_sign_margin * body_.head_radius;
+        if (margin > 0 && std::abs(front) > margin ? front < 0 : a < 0) cur_.b2f = -cur_.b2f;
       } else {
         out.facing_fix = -c >= lim ? 1 : 2;
         cur_.b2f_fit = cur_.b2f;

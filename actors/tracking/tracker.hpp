@@ -148,6 +148,11 @@ struct TrackerOptions {
   // skin voxels, signed by the paper's centroid direction) rather than from
   // the centroid direction alone.
   bool face_normal = true;
+  // While tracking, the face shell's normal takes its sign from the face
+  // centroid's side of the head centre when that lies farther than this
+  // (head radii) along it, else from the previous direction (which a fast
+  // turn leaves stale). 0 = always the previous direction.
+  double face_sign_margin = 0.2;
   // D_b2f from the torso's depth axis (its voxels' least spread across the
   // torso axis) when the torso set is at least this much wider than deep
   // (ratio of variances); the face direction gives its sign.
@@ -158,7 +163,8 @@ struct TrackerOptions {
   // direction is taken if it is within the step, else the previous one.
   double facing_max_step = 0.7;
   // A fit held back by that step on the frame before and again now, within
-  // a step of the last held-back fit, is taken (sign from that fit): a fast
+  // a step of the last held-back fit, is taken (sign from the face centroid
+  // as in face_sign_margin, else from that fit): a fast
   // turn (a spin) outruns the held direction, and holding it would keep
   // the facing and the hands' sides stale for the rest of the turn.
   bool facing_recover = true;

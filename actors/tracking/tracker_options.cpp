@@ -66,6 +66,7 @@ constexpr Named kFields[] = {
     {"measure_thigh", &TrackerOptions::measure_thigh},
     {"min_head_fill", &TrackerOptions::min_head_fill},
     {"face_normal", &TrackerOptions::face_normal},
+    {"face_sign_margin", &TrackerOptions::face_sign_margin},
     {"torso_depth_axis", &TrackerOptions::torso_depth_axis},
     {"torso_anisotropy", &TrackerOptions::torso_anisotropy},
     {"facing_max_step", &TrackerOptions::facing_max_step},

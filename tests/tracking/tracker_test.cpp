@@ -377,6 +377,37 @@ TEST(Tracker, TakesTheFacingAgainAfterATurnFasterThanTheStep) {
   EXPECT_GT(facing_error(rh.back()), 0.7);
 }
 
+TEST(Tracker, TakesTheFacingsSignFromTheFaceAfterATurnPastARightAngle) {
+  // A sudden 100 degree turn: the face shell's normal signed by the
+  // previous direction reads it as an 80 degree turn the other way, and the
+  // facing taken again (facing_recover) would face backwards. The face
+  // centroid's side of the head gives the right sign.
+  const GridSpec g = GridSpec::default_volume(128);
+  constexpr double kTurn = 1.75;
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.yaw = i < 15 ? 0.0 : kTurn;
+    p.arm_abduction = {0.5, 0.5};
+    return p;
+  };
+  const auto facing_error = [](const PoseResult& r) {
+    const Eigen::Vector3d want(std::cos(kTurn), std::sin(kTurn), 0);
+    return std::acos(std::clamp(r.back_to_front.dot(want), -1.0, 1.0));
+  };
+  Tracker tracker(fixed_legs());
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 25, script, &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  EXPECT_LT(facing_error(rs.back()), 0.15);
+  EXPECT_TRUE(sides_kept(rs.back(), truth.back())) << describe(rs.back(), truth.back());
+  TrackerOptions o = fixed_legs();
+  o.face_sign_margin = 0;
+  Tracker by_previous(o);
+  const auto rp = run(by_previous, g, 25, script);
+  EXPECT_TRUE(rp.back().state != TrackState::kTracking || facing_error(rp.back()) > 1.0)
+      << to_string(rp.back().state) << " " << facing_error(rp.back());
+}
+
 TEST(Tracker, FindsTheElbowsOfBentArmsHangingAtTheSides) {
   // Upper arms against the torso, forearms forward: the forearm sphere holds
   // torso voxels, and the elbow must come from the two arm lengths and the
