@@ -31,7 +31,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(HERE, "tools"))
-from accuracy_report import CLIPS, JOINTS  # noqa: E402
+from accuracy_report import CLIPS, JOINTS, held_out  # noqa: E402
 
 
 def take_dir(work, clip, noise):
@@ -48,18 +48,6 @@ def render(hullcap, clips_dir, work, clip, noise, seconds):
     if subprocess.run(cmd + ["--frames", str(int(seconds * 30))], capture_output=True).returncode:
         subprocess.run(cmd, capture_output=True, check=True)
     return take
-
-
-def held_out(clips_dir):
-    """Every BVH clip under clips_dir that the report does not use."""
-    found = []
-    for root, _, files in os.walk(clips_dir):
-        for f in files:
-            if f.endswith(".bvh"):
-                rel = os.path.relpath(os.path.join(root, f), clips_dir)
-                if rel not in CLIPS:
-                    found.append(rel)
-    return sorted(found)
 
 
 def cmd_run(a):
