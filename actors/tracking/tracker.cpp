@@ -550,8 +550,11 @@ Eigen::Vector3d Tracker::face_direction(const Vec3& face_c, const Vec3& head_c, 
   const Inertia fi = inertia(new_face_all_);
   if (fi.eigenvalues[1] < 1.5 * fi.eigenvalues[2]) return paper;  // not a shell
   Vec3 n = orthogonal_unit(fi.axes.col(2), axis, paper);
-  // Sign: the previous direction while tracking (a body does not turn
-  // half-way round in a frame), the centroid direction at initialisation.
+  // Sign: while tracking, the face centroid's side of the head centre when
+  // it lies clearly on one (face_sign_margin), else the previous direction
+  // (a body does not turn half-way round in a frame, but a stale previous
+  // direction would flip a fast turn's); the centroid direction at
+  // initialisation.
   const double front = (face_c - head_c).dot(n);
   if (!init && options_.face_sign_margin > 0 &&
       std::abs(front) > options_.face_sign_margin * body_.head_radius) {
@@ -965,8 +968,8 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       return false;
     }
     const Vec3 h = hand_centre(0);
-    // A warm initialisation has no previous hands: its one blob is both
-    // hands joined (a single hand seen is not enough to start from).
+    // A warm initialisation has no previous hands to tell a joined pair
+    // from one hand seen: its one blob is taken as both hands.
     const bool joined = init || (hand_distance(0, phl) < options_.join_distance &&
                                  hand_distance(0, phr) < options_.join_distance);
     forearm_set(h, set_b_);
