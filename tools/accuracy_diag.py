@@ -31,7 +31,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(HERE, "tools"))
-from accuracy_report import CLIPS, JOINTS, held_out  # noqa: E402
+from accuracy_report import CLIPS, JOINTS, has_estimate, held_out  # noqa: E402
 
 
 def take_dir(work, clip, noise):
@@ -80,7 +80,7 @@ def cmd_run(a):
               f"lost={ev['lost_frames']}")
     # A clip with no estimate at all has no MPJPE (eval's 0): it counts in
     # the PCK mean (as 0) but not in the MPJPE means.
-    est = [(c, ev) for c, ev in res if ev["pck100"] > 0 or ev["mpjpe_mm"] > 0]
+    est = [(c, ev) for c, ev in res if has_estimate(ev)]
     n, m = len(res), max(1, len(est))
     print("joints: " + " ".join(
         f"{j}={sum(ev['joints'][j]['mpjpe_mm'] for _, ev in est) / m:.0f}" for j in JOINTS))

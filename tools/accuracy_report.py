@@ -33,6 +33,21 @@ def held_out(clips_dir):
     return sorted(found)
 
 
+def has_estimate(ev):
+    """Whether a clip's eval has any estimate (eval writes MPJPE 0 for none)."""
+    return ev["pck100"] > 0 or ev["mpjpe_mm"] > 0
+
+
+def clip_row(r, fps=True):
+    """One row of a per-clip table."""
+    e = r["eval"]
+    mp = f"{e['mpjpe_mm']:.1f}" if has_estimate(e) else "no estimate"
+    row = (f"| {r['clip']} | {r['noise']:g} | {r['grid']} | {mp} | "
+           f"{100*e['pck50']:.1f}% | {100*e['pck100']:.1f}% | {e['lost_frames']}/{e['frames']} | "
+           f"{e['longest_lost_s']:.2f} |")
+    return row + (f" {r['fps']:.1f} |\n" if fps else "\n")
+
+
 def run(cmd, quiet=False):
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
@@ -117,10 +132,7 @@ def write(a, rows, grids, noises, ho_rows, ho_grids):
         f.write("## Per clip\n\n| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s | fps |\n")
         f.write("|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
-            e = r["eval"]
-            f.write(f"| {r['clip']} | {r['noise']:g} | {r['grid']} | {e['mpjpe_mm']:.1f} | "
-                    f"{100*e['pck50']:.1f}% | {100*e['pck100']:.1f}% | {e['lost_frames']}/{e['frames']} | "
-                    f"{e['longest_lost_s']:.2f} | {r['fps']:.1f} |\n")
+            f.write(clip_row(r))
         for grid in grids:
             for noise in noises:
                 sel = [r for r in rows if r["grid"] == grid and r["noise"] == noise]
@@ -148,17 +160,13 @@ def write(a, rows, grids, noises, ho_rows, ho_grids):
         f.write("| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s |\n")
         f.write("|---|---|---|---|---|---|---|---|\n")
         for r in ho_rows:
-            e = r["eval"]
-            mp = f"{e['mpjpe_mm']:.1f}" if e["pck100"] > 0 or e["mpjpe_mm"] > 0 else "no estimate"
-            f.write(f"| {r['clip']} | {r['noise']:g} | {r['grid']} | {mp} | "
-                    f"{100*e['pck50']:.1f}% | {100*e['pck100']:.1f}% | {e['lost_frames']}/{e['frames']} | "
-                    f"{e['longest_lost_s']:.2f} |\n")
+            f.write(clip_row(r, fps=False))
         f.write("\n| grid | noise | clips | MPJPE mm (clips with estimates) | PCK@100 | longest loss s |\n")
         f.write("|---|---|---|---|---|---|\n")
         for grid in ho_grids:
             for noise in noises:
                 sel = [r for r in ho_rows if r["grid"] == grid and r["noise"] == noise]
-                est = [r for r in sel if r["eval"]["pck100"] > 0 or r["eval"]["mpjpe_mm"] > 0]
+                est = [r for r in sel if has_estimate(r["eval"])]
                 if not est:
                     continue
                 mp = sum(r["eval"]["mpjpe_mm"] for r in est) / len(est)
