@@ -104,6 +104,13 @@ void TrackerOptions::check() const {
   require(leg_reset_ratio == 0 || (leg_reset_ratio >= 1 && leg_reset_ratio <= 10),
           "leg_reset_ratio", "must be 0 (off) or in [1, 10] (thigh lengths)");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
+  require(foot_plant_frames >= 0 && foot_plant_frames <= 100, "foot_plant_frames",
+          "must be in [0, 100] (0 = off)");
+  require(foot_still_step > 0 && foot_still_step < 0.5, "foot_still_step",
+          "must be in (0, 0.5) m a frame");
+  require(foot_plant_rise >= 0, "foot_plant_rise", "must be >= 0 m");
+  require(foot_plant_radius > 0 && foot_plant_radius < 0.5, "foot_plant_radius",
+          "must be in (0, 0.5) m");
   require(face_sign_margin >= 0 && face_sign_margin <= 1, "face_sign_margin",
           "must be in [0, 1] (head radii; 0 = off)");
   require(leg_length_quantile >= 0 && leg_length_quantile <= 1, "leg_length_quantile",
@@ -1285,6 +1292,10 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   // the other's segments, and point-to-line mapping would split it).
   leg_side_.assign(pts_.size(), -1);
   if (!init && body_.crotch_drop > 0) out.legs_split = split_legs_below_crotch(seg);
+  if (init) cur_.planted = {false, false};
+  if (!init && !out.legs_split && options_.foot_plant_frames > 0) {
+    out.feet_planted = split_feet_at_plants();
+  }
   for (std::size_t k = 0; k < pts_.size(); ++k) {
     if (active_[k] == 0) continue;
     // Remains of the torso above the pelvis cap are not legs.
@@ -1415,7 +1426,109 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     out.reason = "legs not found";
     return false;
   }
+  if (!init && options_.foot_plant_frames > 0) update_plants();
   return true;
+}
+
+bool Tracker::split_feet_at_plants() {
+  if (!cur_.planted[0] && !cur_.planted[1]) return false;
+  const auto zmax = static_cast<float>(grid_.min.z() + options_.feet_height_ratio * body_.stature);
+  set_c_.clear();
+  tmp_ids_.clear();
+  for (std::size_t k = 0; k < pts_.size(); ++k) {
+    if (active_[k] != 0 && pts_[k].z() < zmax && leg_side_[k] < 0) {
+      set_c_.push_back(static_cast<std::uint32_t>(k));
+      tmp_ids_.push_back(ids_[k]);
+    }
+  }
+  // hand_comps_ is free: the hands are done with it this frame.
+  Components& feet = hand_comps_;
+  labeler_.label(grid_, tmp_ids_, feet, static_cast<std::size_t>(options_.min_component));
+  const auto r2 = static_cast<float>(options_.foot_plant_radius * options_.foot_plant_radius);
+  // The component holding voxels about each planted ankle (across the
+  // floor); -1 none, -2 more than one.
+  int at[2] = {-1, -1};
+  for (int side = 0; side < 2; ++side) {
+    if (!cur_.planted[static_cast<std::size_t>(side)]) continue;
+    const Point3f q = cur_.plant[static_cast<std::size_t>(side)].cast<float>();
+    for (std::size_t c = 0; c < feet.count(); ++c) {
+      const auto comp = feet.component(c);
+      const bool near = std::any_of(comp.begin(), comp.end(), [&](std::uint32_t m) {
+        const Point3f d = pts_[set_c_[m]] - q;
+        return d.x() * d.x() + d.y() * d.y() <= r2;
+      });
+      if (!near) continue;
+      at[side] = at[side] == -1 ? static_cast<int>(c) : -2;
+    }
+    // No hull about it: the foot lifted.
+    if (at[side] == -1) cur_.planted[static_cast<std::size_t>(side)] = false;
+  }
+  if (at[0] == -2 || at[1] == -2 || (at[0] >= 0 && at[0] == at[1])) return false;
+  if (at[0] < 0 && at[1] < 0) return false;
+  // A planted foot's component that also reaches the other ankle's last
+  // place, or has grown by half since the foot's first frames planted,
+  // holds both feet (touching, or merged at a coarse grid): no say.
+  for (int side = 0; side < 2; ++side) {
+    if (at[side] < 0) continue;
+    const Point3f q = J(prev_.j, side == 1 ? Joint::kFootL : Joint::kFootR).cast<float>();
+    const auto comp = feet.component(static_cast<std::size_t>(at[side]));
+    if (std::any_of(comp.begin(), comp.end(), [&](std::uint32_t m) {
+          const Point3f d = pts_[set_c_[m]] - q;
+          return d.x() * d.x() + d.y() * d.y() <= r2;
+        })) {
+      return false;
+    }
+    int& n = cur_.plant_size[static_cast<std::size_t>(side)];
+    if (n == 0) n = static_cast<int>(comp.size());
+    if (2 * comp.size() > 3 * static_cast<std::size_t>(n)) return false;
+  }
+  // A planted foot's component is its own; the largest other one is the
+  // other foot's when that foot is not planted elsewhere.
+  int comp_of[2] = {at[0], at[1]};
+  for (int side = 0; side < 2; ++side) {
+    const int other = 1 - side;
+    if (comp_of[side] >= 0 || cur_.planted[static_cast<std::size_t>(side)]) continue;
+    std::size_t best_size = 0;
+    for (std::size_t c = 0; c < feet.count(); ++c) {
+      if (static_cast<int>(c) == comp_of[other] || feet.size(c) <= best_size) continue;
+      best_size = feet.size(c);
+      comp_of[side] = static_cast<int>(c);
+    }
+  }
+  for (int side = 0; side < 2; ++side) {
+    if (comp_of[side] < 0) continue;
+    for (std::uint32_t m : feet.component(static_cast<std::size_t>(comp_of[side]))) {
+      leg_side_[set_c_[m]] = static_cast<std::int8_t>(side);
+    }
+  }
+  return true;
+}
+
+void Tracker::update_plants() {
+  const double step = options_.foot_still_step;
+  const double r = options_.foot_plant_radius;
+  for (int side = 0; side < 2; ++side) {
+    const auto s = static_cast<std::size_t>(side);
+    const Joint foot_j = side == 1 ? Joint::kFootR : Joint::kFootL;
+    const Vec3& f = J(cur_.j, foot_j);
+    if (cur_.carried[static_cast<std::size_t>(idx(foot_j))] != 0) {
+      cur_.still[s] = 0;
+      continue;
+    }
+    auto across = [](const Vec3& a, const Vec3& b) { return (a - b).head<2>().norm(); };
+    // A stance foot stands no higher than the other (a swinging foot turns
+    // about in the air).
+    const double rise = f.z() - J(cur_.j, side == 1 ? Joint::kFootL : Joint::kFootR).z();
+    const bool still = across(f, J(prev_.j, foot_j)) < step && rise <= options_.foot_plant_rise;
+    cur_.still[s] = still ? cur_.still[s] + 1 : 0;
+    // An ankle that left its plant (its leg found elsewhere) drops it.
+    if (cur_.planted[s] && across(f, cur_.plant[s]) > 2 * r) cur_.planted[s] = false;
+    if (!cur_.planted[s]) cur_.plant_size[s] = 0;
+    if (cur_.still[s] >= options_.foot_plant_frames) {
+      cur_.planted[s] = true;
+      cur_.plant[s] = f;
+    }
+  }
 }
 
 Eigen::Vector3d Tracker::hip_prior(bool right) const {

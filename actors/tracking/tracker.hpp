@@ -215,6 +215,19 @@ struct TrackerOptions {
   // (one mapped onto the other in a stride) and are found again on this
   // frame from the two foot components, as at initialisation. 0 = off.
   double leg_reset_ratio = 1.5;
+  // Beyond the paper: a foot whose ankle moved less than foot_still_step
+  // (m a frame, across the floor) on foot_plant_frames frames in a row is
+  // planted there, unless it stands higher than the other foot by more
+  // than foot_plant_rise. While the legs are not split at the crotch, the voxel
+  // component near the floor (below feet_height_ratio L) about a planted
+  // ankle (within foot_plant_radius across the floor) is all that foot's,
+  // and the other large one the other foot's: a swinging foot passing a
+  // stance foot then cannot take it. The plant is dropped once no such
+  // component is there (the foot lifted) or the ankle left it. 0 = off.
+  int foot_plant_frames = 3;
+  double foot_still_step = 0.03;
+  double foot_plant_radius = 0.06;
+  double foot_plant_rise = 0.03;  // m: a foot this much higher than the other is not planted
 
   // Loss of track and re-initialisation.
   int min_voxels = 200;  // fewer carved voxels: nobody there (state lost / init)
@@ -290,13 +303,14 @@ struct PoseResult {
   int head_iterations = 0;
   int torso_iterations = 0;
   int active_voxels = 0;
-  bool legs_split = false;  // the legs came from their two components below the crotch
-  bool legs_reset = false;  // the legs were found again from the feet (leg_reset_ratio)
-  bool warm_init = false;   // initialised again with the measured body (warm_reinit)
-  bool arm_swap = false;    // the hands' sides were swapped by the arms' hull evidence
-  int facing_fix = 0;       // D_b2f turned too far: 1 = sign turned back, 2 = previous kept,
-                            // 3 = taken (two fits in a row agree: facing_recover)
-  const char* reason = "";  // why the frame is init / lost (static string)
+  bool legs_split = false;    // the legs came from their two components below the crotch
+  bool legs_reset = false;    // the legs were found again from the feet (leg_reset_ratio)
+  bool feet_planted = false;  // floor components went to planted feet (foot_plant_frames)
+  bool warm_init = false;     // initialised again with the measured body (warm_reinit)
+  bool arm_swap = false;      // the hands' sides were swapped by the arms' hull evidence
+  int facing_fix = 0;         // D_b2f turned too far: 1 = sign turned back, 2 = previous kept,
+                              // 3 = taken (two fits in a row agree: facing_recover)
+  const char* reason = "";    // why the frame is init / lost (static string)
   Anthropometry body{};
   Eigen::Vector3d back_to_front = Eigen::Vector3d::Zero();  // D_b2f
   Eigen::Vector3d left_to_right = Eigen::Vector3d::Zero();  // D_l2r (towards the subject's right)
@@ -334,6 +348,11 @@ class Tracker {
         Eigen::Vector3d::UnitX();  // the torso's D_b2f fit, before the step test
     int facing_held = 0;           // frames in a row whose fit the step test held back
     Eigen::Vector3d face_offset = Eigen::Vector3d::Zero();  // face centroid - head centre
+    // Planted feet (foot_plant_frames), left and right.
+    std::array<Eigen::Vector3d, 2> plant{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    std::array<bool, 2> planted{};
+    std::array<int, 2> still{};       // frames in a row the ankle moved less than foot_still_step
+    std::array<int, 2> plant_size{};  // voxels of the plant's floor component when first held
   };
 
   bool load(const TrackerInput& in, PoseResult& out);
@@ -357,6 +376,11 @@ class Tracker {
   void carry(Joint k, bool seen);
   bool fit_legs(bool init, PoseResult& out);
   bool split_legs_below_crotch(const Point3f (&seg)[4][2]);
+  // The floor components about the planted feet go to those feet
+  // (foot_plant_frames); true when any did. Drops plants no component holds.
+  bool split_feet_at_plants();
+  // Counts the feet's still frames and plants or drops them (end of fit_legs).
+  void update_plants();
   // Active voxels farther than cut from B along D_t2d (positions in set_c_),
   // labelled into components (hand_comps_, returned).
   const Components& label_below(double cut);

@@ -957,3 +957,58 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
 
 }  // namespace
 }  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+TEST(Tracker, PlantsAStillFootAndGivesUpItsFloorComponentWhenTheFeetMerge) {
+  // Walking in place: the left foot stands still while the right leg swings
+  // from behind it to in front and back (no crotch measured, so no split of
+  // the legs below it).
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto walk = [&](double abduction, double rate, double swing, double knee, int plant_frames,
+                        int* planted) {
+    const auto script = [=](int i) {
+      PuppetParams p;
+      p.hip_abduction = {0.0, abduction};
+      if (i < 6) return p;
+      const double ph = rate * (i - 6);
+      p.hip_flexion = {0, swing * std::sin(ph)};
+      p.knee_flexion = {0, knee * std::max(0.0, std::sin(ph))};
+      return p;
+    };
+    TrackerOptions o = fixed_legs();
+    o.measure_crotch = false;
+    o.foot_plant_frames = plant_frames;
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 60, script, &truth);
+    int bad = 0;
+    *planted = 0;
+    for (std::size_t i = 8; i < rs.size(); ++i) {
+      EXPECT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
+      for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
+        bad += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
+      }
+      *planted += rs[i].feet_planted ? 1 : 0;
+    }
+    return bad;
+  };
+  const TrackerOptions d;
+  int planted = 0;
+  // Legs together: the still left foot is planted on nearly every frame
+  // and its floor component given to it; every leg estimate within 10 cm.
+  EXPECT_EQ(walk(0.0, 0.35, 0.55, 0.25, d.foot_plant_frames, &planted), 0);
+  EXPECT_GE(planted, 40);
+  // The swing crossing under the stance foot: their floor components merge
+  // (the swinging toes reach the stance heel) and the merged component is
+  // not given to the planted foot whole. Given whole, 33 estimates missed
+  // (off: 14, with the merged components given up: 17).
+  int unused = 0;
+  const int off = walk(-0.15, 0.5, 0.5, 0.1, 0, &unused);
+  EXPECT_LE(walk(-0.15, 0.5, 0.5, 0.1, d.foot_plant_frames, &planted), off + 6);
+  EXPECT_GE(planted, 10);
+}
+
+}  // namespace
+}  // namespace hullcap
