@@ -1654,6 +1654,8 @@ bool Tracker::estimate(bool init, PoseResult& out) {
     // Legs initialisation writes coarse guesses into prev_.
     prev_.j = cur_.j;
   }
+  const std::size_t knees_before = knees_local_.size();
+  const std::size_t feet_before = feet_local_.size();
   if (!fit_legs(init, out)) return false;
   if (!init && legs_lost()) {
     // Found again from the foot components, as at initialisation (which
@@ -1669,6 +1671,10 @@ bool Tracker::estimate(bool init, PoseResult& out) {
     out.legs_reset = fit_legs(true, out);
     measuring_ = measuring;
     if (out.legs_reset) {
+      // The lost legs' knees and ankles measure nothing (a refine frame's
+      // samples were taken from them).
+      knees_local_.resize(knees_before);
+      feet_local_.resize(feet_before);
       // No motion to predict the next frame's legs from (leg_prediction).
       for (Joint k : {Joint::kHipL, Joint::kKneeL, Joint::kFootL, Joint::kHipR, Joint::kKneeR,
                       Joint::kFootR}) {
