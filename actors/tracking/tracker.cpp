@@ -108,6 +108,8 @@ void TrackerOptions::check() const {
           "must be in [0, 100] (0 = off)");
   require(foot_still_step > 0 && foot_still_step < 0.5, "foot_still_step",
           "must be in (0, 0.5) m a frame");
+  require(joined_feet_width_ratio >= 0 && joined_feet_width_ratio < 0.5, "joined_feet_width_ratio",
+          "must be in [0, 0.5) (fraction of L_stat; 0 = off)");
   require(foot_plant_rise >= 0, "foot_plant_rise", "must be >= 0 m");
   require(foot_plant_radius > 0 && foot_plant_radius < 0.5, "foot_plant_radius",
           "must be in (0, 0.5) m");
@@ -1217,27 +1219,52 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
       }
     }
     labeler_.label(grid_, tmp_ids_, comps_, static_cast<std::size_t>(options_.min_component));
-    if (comps_.count() < 2) {
+    const Vec3 p = cur_.p;
+    Vec3 foot[2];
+    // Feet side by side touching: one component, as wide across D_l2r as
+    // two feet, split at the pelvis's sagittal plane (joined_feet_width_ratio).
+    bool joined = false;
+    if (comps_.count() == 1 && options_.joined_feet_width_ratio > 0) {
+      double lo = std::numeric_limits<double>::max();
+      double hi = -lo;
+      Vec3 sum[2] = {Vec3::Zero(), Vec3::Zero()};
+      int n[2] = {0, 0};
+      for (std::uint32_t m : comps_.component(0)) {
+        const Vec3 q = pts_[set_a_[m]].cast<double>();
+        const double lat = (q - p).dot(cur_.l2r);
+        lo = std::min(lo, lat);
+        hi = std::max(hi, lat);
+        const int half = lat > 0 ? 1 : 0;
+        sum[half] += q;
+        ++n[half];
+      }
+      const int min_c = options_.min_component;
+      joined = hi - lo >= options_.joined_feet_width_ratio * body_.stature && n[0] >= min_c &&
+               n[1] >= min_c;
+      if (joined) {
+        foot[0] = sum[1] / n[1];  // the right half
+        foot[1] = sum[0] / n[0];
+      }
+    }
+    if (comps_.count() < 2 && !joined) {
       out.reason = "feet joined (initialisation needs two foot components)";
       return false;
     }
-    const Vec3 p = cur_.p;
-    Vec3 foot[2];
-    for (int c = 0; c < 2; ++c) {
+    for (int c = 0; c < 2 && !joined; ++c) {
       Vec3 s = Vec3::Zero();
       for (std::uint32_t m : comps_.component(static_cast<std::size_t>(c))) {
         s += pts_[set_a_[m]].cast<double>();
       }
       foot[c] = s / static_cast<double>(comps_.size(static_cast<std::size_t>(c)));
     }
-    bool zero_right = (foot[0] - p).dot(cur_.l2r) > (foot[1] - p).dot(cur_.l2r);
+    bool zero_right = joined || (foot[0] - p).dot(cur_.l2r) > (foot[1] - p).dot(cur_.l2r);
     // The feet's sides from their own offsets are a guess in a stride (one
     // foot ahead of the other, both near the midline). The thighs just
     // below the crotch lie either side of it whatever the stride: when the
     // legs below the crotch are two components, each foot takes the side
     // of the thigh it hangs from.
     int side_of_foot[2] = {0, 0};  // +1 right, -1 left, 0 unknown
-    if (const double cu = crotch_extent(); cu > 0) {
+    if (const double cu = joined ? 0 : crotch_extent(); cu > 0) {
       const Components& legs = label_below(cu);
       for (std::size_t c = 0; c < legs.count(); ++c) {
         const auto comp = legs.component(c);

@@ -37,6 +37,11 @@ struct TrackerOptions {
   double calf_ratio = 0.29;            // L_calf / L_stat: knee to ankle (paper: 1/4)
   double reach_ratio = 0.55;           // hands / arms sphere radius at B, / L_stat (paper: 1/2)
   double feet_height_ratio = 1.0 / 8;  // feet components at init lie below this, / L_stat
+  // Beyond the paper: at initialisation, a single foot component at least
+  // this wide across D_l2r (fraction of L_stat: two feet side by side,
+  // touching) is split at the pelvis's sagittal plane into the two feet.
+  // 0 = off (the paper's two foot components only).
+  double joined_feet_width_ratio = 0.08;
 
   // Offsets from the shape features the paper finds (sphere/axis
   // intersections, cap centres, ellipsoid extrema) to the internal joint

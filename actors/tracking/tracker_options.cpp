@@ -91,6 +91,7 @@ constexpr Named kFields[] = {
     {"leg_prediction", &TrackerOptions::leg_prediction},
     {"legs_split_vote", &TrackerOptions::legs_split_vote},
     {"foot_plant_frames", &TrackerOptions::foot_plant_frames},
+    {"joined_feet_width_ratio", &TrackerOptions::joined_feet_width_ratio},
     {"foot_still_step", &TrackerOptions::foot_still_step},
     {"foot_plant_radius", &TrackerOptions::foot_plant_radius},
     {"foot_plant_rise", &TrackerOptions::foot_plant_rise},

@@ -1012,3 +1012,44 @@ TEST(Tracker, PlantsAStillFootAndGivesUpItsFloorComponentWhenTheFeetMerge) {
 
 }  // namespace
 }  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+TEST(Tracker, InitialisesWithTheFeetTogether) {
+  // Standing with the feet side by side and touching: one foot component,
+  // two feet wide, split at the pelvis's sagittal plane. The paper's
+  // initialisation waits for two foot components.
+  const GridSpec g = GridSpec::default_volume(128);
+  PuppetParams p;
+  p.hip_abduction = {-0.08, -0.08};
+  const BodyPose pose = puppet_pose(p);
+  Frame f;
+  voxelise_body(pose, g, f.sets);
+  TrackerOptions paper = fixed_legs();
+  paper.joined_feet_width_ratio = 0;
+  Tracker waits(paper);
+  const PoseResult w = waits.update(f.input(g, 0));
+  EXPECT_EQ(w.state, TrackState::kInit);
+  EXPECT_STREQ(w.reason, "feet joined (initialisation needs two foot components)");
+  Tracker tracker(fixed_legs());
+  const PoseResult r = tracker.update(f.input(g, 0));
+  ASSERT_EQ(r.state, TrackState::kTracking) << r.reason;
+  for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
+    EXPECT_LT(joint_error(r, pose, idx(k)), 0.05) << describe(r, pose);
+  }
+  // One foot on the floor (the other knee raised): one foot's width, not
+  // split into two.
+  PuppetParams one;
+  one.hip_flexion = {0, 1.2};
+  one.knee_flexion = {0, 1.4};
+  Frame f1;
+  voxelise_body(puppet_pose(one), g, f1.sets);
+  Tracker stork(fixed_legs());
+  const PoseResult s = stork.update(f1.input(g, 0));
+  EXPECT_EQ(s.state, TrackState::kInit);
+  EXPECT_STREQ(s.reason, "feet joined (initialisation needs two foot components)");
+}
+
+}  // namespace
+}  // namespace hullcap
