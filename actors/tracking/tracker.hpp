@@ -70,7 +70,7 @@ struct TrackerOptions {
   // Shoulders: the paper's S = E + unit(Cog(V_arm) - E) * L_arm, pulled
   // towards an anthropometric prior on the torso frame by this weight.
   double shoulder_prior_weight = 1;         // 0 = the paper, 1 = the prior's direction only
-  double shoulder_drop_ratio = 0.10;        // prior: shoulders this far below B along D_t2d
+  double shoulder_drop_ratio = 0.085;       // prior: shoulders this far below B along D_t2d
   double shoulder_half_width_ratio = 0.13;  // prior: and this far to either side along D_l2r
   // Measure the shoulders' half width on this subject over the first
   // refine_frames of a track (the hull's extent across the torso at shoulder

@@ -193,6 +193,16 @@ TrackerOptions fixed_legs() {
   return o;
 }
 
+// Likewise the puppet's shoulders lie 0.10 h below its neck joint, the
+// studio's bodies' 0.085 L (the tracker's default prior, tuned on them).
+// With the prior 2.6 cm above the puppet's shoulders the two tests of the
+// elbows on raised and bent arms miss their bounds; they use the puppet's
+// own shoulders.
+TrackerOptions puppet_shoulders(TrackerOptions o = {}) {
+  o.shoulder_drop_ratio = 0.10;
+  return o;
+}
+
 TEST(Tracker, FollowsArmsRaisingSideways) {
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker(fixed_legs());
@@ -211,7 +221,7 @@ TEST(Tracker, FollowsArmsRaisingSideways) {
 
 TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
   const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker(fixed_legs());
+  Tracker tracker(puppet_shoulders(fixed_legs()));
   std::vector<BodyPose> truth;
   const auto rs = run(
       tracker, g, 40,
@@ -413,7 +423,7 @@ TEST(Tracker, FindsTheElbowsOfBentArmsHangingAtTheSides) {
   // torso voxels, and the elbow must come from the two arm lengths and the
   // limb voxels rather than from the forearm set's axis.
   const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker;
+  Tracker tracker(puppet_shoulders());
   std::vector<BodyPose> truth;
   const auto rs = run(
       tracker, g, 20,
