@@ -1242,8 +1242,8 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
       joined = hi - lo >= options_.joined_feet_width_ratio * body_.stature && n[0] >= min_c &&
                n[1] >= min_c;
       if (joined) {
-        foot[0] = sum[1] / n[1];  // the right half
-        foot[1] = sum[0] / n[0];
+        foot[0] = sum[1] / static_cast<double>(n[1]);  // the right half
+        foot[1] = sum[0] / static_cast<double>(n[0]);
       }
     }
     if (comps_.count() < 2 && !joined) {
@@ -1493,8 +1493,8 @@ bool Tracker::split_feet_at_plants() {
   if (at[0] == -2 || at[1] == -2 || (at[0] >= 0 && at[0] == at[1])) return false;
   if (at[0] < 0 && at[1] < 0) return false;
   // A planted foot's component that also reaches the other ankle's last
-  // place, or has grown by half since the foot's first frames planted,
-  // holds both feet (touching, or merged at a coarse grid): no say.
+  // place, or has grown by half since the plant was first held, holds both
+  // feet (touching, or merged at a coarse grid): no say.
   for (int side = 0; side < 2; ++side) {
     if (at[side] < 0) continue;
     const Point3f q = J(prev_.j, side == 1 ? Joint::kFootL : Joint::kFootR).cast<float>();

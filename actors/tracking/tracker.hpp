@@ -227,8 +227,11 @@ struct TrackerOptions {
   // component near the floor (below feet_height_ratio L) about a planted
   // ankle (within foot_plant_radius across the floor) is all that foot's,
   // and the other large one the other foot's: a swinging foot passing a
-  // stance foot then cannot take it. The plant is dropped once no such
-  // component is there (the foot lifted) or the ankle left it. 0 = off.
+  // stance foot then cannot take it. A component that also reaches the
+  // other ankle's last place, or has grown by half since the plant was
+  // first held, holds both feet and is left to the mapping. The plant is
+  // dropped once no such component is there (the foot lifted) or the ankle
+  // is more than 2 foot_plant_radius from it. 0 = off.
   int foot_plant_frames = 3;
   double foot_still_step = 0.03;
   double foot_plant_radius = 0.06;
