@@ -1472,19 +1472,22 @@ bool Tracker::split_feet_at_plants() {
   Components& feet = hand_comps_;
   labeler_.label(grid_, tmp_ids_, feet, static_cast<std::size_t>(options_.min_component));
   const auto r2 = static_cast<float>(options_.foot_plant_radius * options_.foot_plant_radius);
-  // The component holding voxels about each planted ankle (across the
-  // floor); -1 none, -2 more than one.
+  // Whether component c holds a voxel within foot_plant_radius of q across the floor.
+  const auto reaches = [&](std::size_t c, const Vec3& q) {
+    const Point3f qf = q.cast<float>();
+    const auto comp = feet.component(c);
+    return std::any_of(comp.begin(), comp.end(), [&](std::uint32_t m) {
+      const Point3f d = pts_[set_c_[m]] - qf;
+      return d.x() * d.x() + d.y() * d.y() <= r2;
+    });
+  };
+  // The component holding voxels about each planted ankle; -1 none, -2
+  // more than one.
   int at[2] = {-1, -1};
   for (int side = 0; side < 2; ++side) {
     if (!cur_.planted[static_cast<std::size_t>(side)]) continue;
-    const Point3f q = cur_.plant[static_cast<std::size_t>(side)].cast<float>();
     for (std::size_t c = 0; c < feet.count(); ++c) {
-      const auto comp = feet.component(c);
-      const bool near = std::any_of(comp.begin(), comp.end(), [&](std::uint32_t m) {
-        const Point3f d = pts_[set_c_[m]] - q;
-        return d.x() * d.x() + d.y() * d.y() <= r2;
-      });
-      if (!near) continue;
+      if (!reaches(c, cur_.plant[static_cast<std::size_t>(side)])) continue;
       at[side] = at[side] == -1 ? static_cast<int>(c) : -2;
     }
     // No hull about it: the foot lifted.
@@ -1497,17 +1500,11 @@ bool Tracker::split_feet_at_plants() {
   // feet (touching, or merged at a coarse grid): no say.
   for (int side = 0; side < 2; ++side) {
     if (at[side] < 0) continue;
-    const Point3f q = J(prev_.j, side == 1 ? Joint::kFootL : Joint::kFootR).cast<float>();
-    const auto comp = feet.component(static_cast<std::size_t>(at[side]));
-    if (std::any_of(comp.begin(), comp.end(), [&](std::uint32_t m) {
-          const Point3f d = pts_[set_c_[m]] - q;
-          return d.x() * d.x() + d.y() * d.y() <= r2;
-        })) {
-      return false;
-    }
+    const auto c = static_cast<std::size_t>(at[side]);
+    if (reaches(c, J(prev_.j, side == 1 ? Joint::kFootL : Joint::kFootR))) return false;
     int& n = cur_.plant_size[static_cast<std::size_t>(side)];
-    if (n == 0) n = static_cast<int>(comp.size());
-    if (2 * comp.size() > 3 * static_cast<std::size_t>(n)) return false;
+    if (n == 0) n = static_cast<int>(feet.size(c));
+    if (2 * feet.size(c) > 3 * static_cast<std::size_t>(n)) return false;
   }
   // A planted foot's component is its own; the largest other one is the
   // other foot's when that foot is not planted elsewhere.
@@ -1534,6 +1531,7 @@ bool Tracker::split_feet_at_plants() {
 void Tracker::update_plants() {
   const double step = options_.foot_still_step;
   const double r = options_.foot_plant_radius;
+  auto across = [](const Vec3& a, const Vec3& b) { return (a - b).head<2>().norm(); };
   for (int side = 0; side < 2; ++side) {
     const auto s = static_cast<std::size_t>(side);
     const Joint foot_j = side == 1 ? Joint::kFootR : Joint::kFootL;
@@ -1542,7 +1540,6 @@ void Tracker::update_plants() {
       cur_.still[s] = 0;
       continue;
     }
-    auto across = [](const Vec3& a, const Vec3& b) { return (a - b).head<2>().norm(); };
     // A stance foot stands no higher than the other (a swinging foot turns
     // about in the air).
     const double rise = f.z() - J(cur_.j, side == 1 ? Joint::kFootL : Joint::kFootR).z();

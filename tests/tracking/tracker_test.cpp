@@ -27,6 +27,15 @@ double joint_error(const PoseResult& r, const BodyPose& truth, int k) {
   return (r.joints[static_cast<std::size_t>(k)] - truth.joints[static_cast<std::size_t>(k)]).norm();
 }
 
+// Knee and foot estimates of one frame off by more than 10 cm (0-4).
+int legs_off(const PoseResult& r, const BodyPose& truth) {
+  int n = 0;
+  for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
+    n += joint_error(r, truth, idx(k)) > 0.1 ? 1 : 0;
+  }
+  return n;
+}
+
 double mean_error(const PoseResult& r, const BodyPose& truth) {
   double s = 0;
   for (int k = 0; k < kNumJoints; ++k) s += joint_error(r, truth, k);
@@ -795,9 +804,7 @@ TEST(Tracker, KeepsTheLegsOnTheirSidesThroughFastStrides) {
   for (std::size_t i = 35; i < rs.size(); ++i) {
     ASSERT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
     split += rs[i].legs_split ? 1 : 0;
-    for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
-      bad += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
-    }
+    bad += legs_off(rs[i], truth[i]);
   }
   EXPECT_LE(bad, 4);
   EXPECT_GT(split, 30);  // of 45 stride frames
@@ -833,9 +840,7 @@ TEST(Tracker, SplitsTheLegsByTheirSegmentsWhenAnArmHidesTheUpperThighs) {
     for (std::size_t i = 35; i < rs.size(); ++i) {
       c.tracked += rs[i].state == TrackState::kTracking ? 1 : 0;
       c.split += rs[i].legs_split ? 1 : 0;
-      for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
-        c.bad += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
-      }
+      c.bad += legs_off(rs[i], truth[i]);
     }
     return c;
   };
@@ -878,9 +883,7 @@ TEST(Tracker, KeepsASwingingLegOffTheStanceLegBeforeTheCrotchIsMeasured) {
     for (std::size_t i = 2; i < rs.size(); ++i) {
       EXPECT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
       EXPECT_FALSE(rs[i].legs_split);
-      for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
-        bad += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
-      }
+      bad += legs_off(rs[i], truth[i]);
     }
     return bad;
   };
@@ -997,9 +1000,7 @@ TEST(Tracker, PlantsAStillFootAndGivesUpItsFloorComponentWhenTheFeetMerge) {
     *planted = 0;
     for (std::size_t i = 8; i < rs.size(); ++i) {
       EXPECT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
-      for (Joint k : {Joint::kFootL, Joint::kFootR, Joint::kKneeL, Joint::kKneeR}) {
-        bad += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
-      }
+      bad += legs_off(rs[i], truth[i]);
       *planted += rs[i].feet_planted ? 1 : 0;
     }
     return bad;
