@@ -110,6 +110,8 @@ void TrackerOptions::check() const {
           "must be in (0, 0.5) m a frame");
   require(joined_feet_width_ratio >= 0 && joined_feet_width_ratio < 0.5, "joined_feet_width_ratio",
           "must be in [0, 0.5) (fraction of L_stat; 0 = off)");
+  require(second_body_ratio >= 0 && second_body_ratio <= 1, "second_body_ratio",
+          "must be in [0, 1] (of the largest body's voxels; 0 = off)");
   require(foot_plant_rise >= 0, "foot_plant_rise", "must be >= 0 m");
   require(foot_plant_radius > 0 && foot_plant_radius < 0.5, "foot_plant_radius",
           "must be in (0, 0.5) m");
@@ -470,6 +472,44 @@ bool Tracker::load(const TrackerInput& in, PoseResult& out) {
   if (edge * evs.x() * evs.z() > options_.max_edge_area) {
     out.reason = "person at the edge of the volume";
     return false;
+  }
+  if (options_.second_body_ratio > 0) {
+    // A second body: another hull component at least second_body_ratio of
+    // the largest and standing at least min_stature tall. The paper
+    // tracks one person; with two, the hands, legs and head would be taken
+    // from either.
+    // Labelling the whole hull costs more than the rest of the frame: only
+    // when enough of it lies more than 0.5 m across the floor from the
+    // tracked pelvis (from the hull's centre before a track), as a second
+    // body of that size would.
+    Eigen::Vector2f c = Eigen::Vector2f::Zero();
+    if (have_track_) {
+      c = prev_.p.head<2>().cast<float>();
+    } else {
+      for (const Point3f& q : pts_) c += q.head<2>();
+      c /= static_cast<float>(pts_.size());
+    }
+    std::size_t far = 0;
+    for (const Point3f& q : pts_) far += (q.head<2>() - c).squaredNorm() > 0.25F ? 1 : 0;
+    const bool wide = static_cast<double>(far) >=
+                      0.5 * options_.second_body_ratio * static_cast<double>(pts_.size());
+    if (wide) {
+      labeler_.label(grid_, ids_, comps_, static_cast<std::size_t>(options_.min_component));
+    }
+    if (wide && comps_.count() >= 2 &&
+        static_cast<double>(comps_.size(1)) >=
+            options_.second_body_ratio * static_cast<double>(comps_.size(0))) {
+      float lo = std::numeric_limits<float>::max();
+      float hi = -lo;
+      for (std::uint32_t m : comps_.component(1)) {
+        lo = std::min(lo, pts_[m].z());
+        hi = std::max(hi, pts_[m].z());
+      }
+      if (hi - lo >= options_.min_stature) {
+        out.reason = "two people in the volume (a second body)";
+        return false;
+      }
+    }
   }
   stature_now_ = static_cast<double>(top) + 0.5 * grid_.voxel_size().z() - grid_.min.z();
   return true;

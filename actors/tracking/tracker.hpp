@@ -245,10 +245,14 @@ struct TrackerOptions {
   double max_edge_area = 0.07;
   double max_face_jump = 0.3;    // m: the face moving farther between frames is a loss
   double bone_tolerance = 0.35;  // fraction: a torso / head bone off by more is a loss
-  double min_stature = 1.0;      // m: shorter L_stat at init is not a standing person
-  double max_stature = 2.3;      // m
-  int max_carry_frames = 15;     // frames a hidden hand / leg keeps its last estimate as tracked
-  int refine_frames = 30;        // frames after init over which L_stat is averaged
+  // A second hull component at least this fraction of the largest's voxels,
+  // and at least min_stature tall, is a second person: the frame is not
+  // tracked ("two people in the volume"). 0 = off.
+  double second_body_ratio = 0.25;
+  double min_stature = 1.0;   // m: shorter L_stat at init is not a standing person
+  double max_stature = 2.3;   // m
+  int max_carry_frames = 15;  // frames a hidden hand / leg keeps its last estimate as tracked
+  int refine_frames = 30;     // frames after init over which L_stat is averaged
   // Beyond the paper: after a loss, a person about as tall as the body
   // measured over a whole refine period (within 5 %) is taken to be that
   // person again: the measured body is kept, and the initialisation takes

@@ -72,6 +72,7 @@ constexpr Named kFields[] = {
     {"facing_max_step", &TrackerOptions::facing_max_step},
     {"facing_recover", &TrackerOptions::facing_recover},
     {"warm_reinit", &TrackerOptions::warm_reinit},
+    {"second_body_ratio", &TrackerOptions::second_body_ratio},
     {"head_axis_from_neck", &TrackerOptions::head_axis_from_neck},
     {"neck_slab_ratio", &TrackerOptions::neck_slab_ratio},
     {"neck_radius_ratio", &TrackerOptions::neck_radius_ratio},

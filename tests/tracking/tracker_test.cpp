@@ -9,7 +9,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <iterator>
 #include <numbers>
+#include <string_view>
 
 namespace hullcap {
 namespace {
@@ -1060,6 +1062,64 @@ TEST(Tracker, InitialisesWithTheFeetTogether) {
   const PoseResult s = stork.update(f1.input(g, 0));
   EXPECT_EQ(s.state, TrackState::kInit);
   EXPECT_STREQ(s.reason, "feet joined (initialisation needs two foot components)");
+}
+
+}  // namespace
+}  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+TEST(Tracker, FlagsASecondPersonAndResumesWhenTheyLeave) {
+  // A tracked person stands at x = -0.45 m; a second one walks in through
+  // +x, stands beside them and walks out again. The tracker must not crash,
+  // every frame not tracking says why, and the first person is tracked
+  // again once alone.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker;
+  Frame f;
+  SyntheticSets other;
+  std::vector<std::uint32_t> merged;
+  PuppetParams a;
+  a.position = {-0.45, 0.0};
+  const BodyPose pa = puppet_pose(a);
+  std::vector<PoseResult> rs;
+  for (int i = 0; i < 110; ++i) {
+    voxelise_body(pa, g, f.sets);
+    if (i >= 40 && i < 90) {
+      PuppetParams b;
+      const double x = i < 60 ? ramp(i, 40, 60, 1.4, 0.45) : ramp(i, 70, 90, 0.45, 1.4);
+      b.position = {x, 0.0};
+      b.yaw = kPi;
+      voxelise_body(puppet_pose(b), g, other);
+      auto& words = f.sets.hull.words();
+      for (std::size_t w = 0; w < words.size(); ++w) words[w] |= other.hull.words()[w];
+      for (auto [mine, theirs] :
+           {std::pair{&f.sets.surface, &other.surface}, std::pair{&f.sets.skin, &other.skin}}) {
+        merged.clear();
+        std::set_union(mine->begin(), mine->end(), theirs->begin(), theirs->end(),
+                       std::back_inserter(merged));
+        *mine = merged;
+      }
+    }
+    rs.push_back(tracker.update(f.input(g, i)));
+  }
+  int flagged = 0;
+  for (std::size_t i = 0; i < rs.size(); ++i) {
+    const PoseResult& r = rs[i];
+    if (r.state != TrackState::kTracking) {
+      EXPECT_STRNE(r.reason, "") << i;
+    } else {
+      // A tracked frame is the first person's, never a mix of the two.
+      EXPECT_LT(mean_error(r, pa), 0.06) << i << " " << describe(r, pa);
+    }
+    flagged += std::string_view(r.reason) == "two people in the volume (a second body)" ? 1 : 0;
+  }
+  // Flagged while both stand in the volume (frames 51-79 here).
+  EXPECT_GE(flagged, 20);
+  EXPECT_EQ(rs[30].state, TrackState::kTracking);
+  EXPECT_EQ(rs.back().state, TrackState::kTracking);
+  EXPECT_LT(mean_error(rs.back(), pa), 0.06);
 }
 
 }  // namespace
