@@ -71,7 +71,7 @@ BodyPose puppet_pose(const PuppetParams& pp) {
     const auto i = static_cast<std::size_t>(s);
     J(j, sh) = Vec3(0, side * 0.13 * h, 0.822 * h);
     const Vec3 du = limb_dir(pp.arm_flexion[i], pp.arm_abduction[i], side);
-    J(j, el) = J(j, sh) + du * 0.19 * h;
+    J(j, el) = J(j, sh) + du * pp.upper_arm * h;
     // The forearm bends towards the front (or up when the arm points forward).
     Vec3 fwd = Vec3::UnitX() - du.dot(Vec3::UnitX()) * du;
     if (fwd.norm() < 1e-3) fwd = Vec3::UnitZ() - du.dot(Vec3::UnitZ()) * du;
@@ -79,7 +79,7 @@ BodyPose puppet_pose(const PuppetParams& pp) {
     const Vec3 df = (du * std::cos(pp.elbow_flexion[i]) + fwd * std::sin(pp.elbow_flexion[i]));
     Vec3& wrist = s == 0 ? pose.wrist_l : pose.wrist_r;
     Vec3& finger = s == 0 ? pose.finger_l : pose.finger_r;
-    wrist = J(j, el) + df * 0.105 * h;
+    wrist = J(j, el) + df * pp.forearm * h;
     J(j, ha) = wrist + df * 0.03 * h;
     finger = wrist + df * 0.06 * h;
     J(j, hi) = Vec3(0, side * 0.058 * h, hip_z);

@@ -115,8 +115,10 @@ struct TrackerOptions {
   // (of 12 per arm) than the kept one. 0 = off.
   int arm_swap_margin = 6;
   // Measure the upper arm (elbow to shoulder) and hand-to-elbow lengths over
-  // the refine frames: of candidate pairs (arm 0.15-0.23, forearm 0.12-0.22
-  // of L_stat), the one whose elbow circles hold the most limb voxels on
+  // the refine frames: of candidate pairs (arm 0.17-0.21, hand to elbow
+  // 0.12-0.20 of L_stat: the studio's bodies and anthropometric tables; the
+  // hull's evidence is flat along the split, and wider ranges let it pick
+  // their corners), the one whose elbow circles hold the most limb voxels on
   // frames with two distinct hands. Off: arm_ratio and hand_to_elbow_ratio.
   // Skin components centred inside the head sphere are pieces of the face
   // (split by visibility), not hands.
@@ -431,8 +433,8 @@ class Tracker {
   std::vector<double> shoulder_widths_;      // shoulder_extent() over the refine frames
   std::vector<ShoulderTops> shoulder_tops_;  // shoulder_tops() over the refine frames
   std::vector<double> tmp_widths_;
-  static constexpr std::array<double, 5> kArmUpper{0.15, 0.17, 0.19, 0.21, 0.23};
-  static constexpr std::array<double, 6> kArmLower{0.12, 0.14, 0.16, 0.18, 0.20, 0.22};
+  static constexpr std::array<double, 3> kArmUpper{0.17, 0.19, 0.21};
+  static constexpr std::array<double, 5> kArmLower{0.12, 0.14, 0.16, 0.18, 0.20};
   std::array<long, kArmUpper.size() * kArmLower.size()> arm_totals_{};
   int arm_frames_ = 0;
   std::vector<double> crotch_drops_;  // crotch_extent() over the refine frames

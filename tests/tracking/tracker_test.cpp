@@ -1123,4 +1123,46 @@ TEST(Tracker, FlagsASecondPersonAndResumesWhenTheyLeave) {
 }
 
 }  // namespace
+
+TEST(Tracker, MeasuresTheArmsReachWithinTheAnthropometricRange) {
+  // A puppet with a short upper arm and a long forearm (the daz clips'
+  // proportions: 0.17 h and 0.19 h to the hand's centre, against the fixed
+  // ratios' 0.19 / 0.14 L) bends its arms over the refine frames. The
+  // measured pair must reach as far as its arms (the sum is what the hull
+  // tells); each length stays within the candidates' anthropometric range.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker(puppet_shoulders());
+  PuppetParams p;
+  p.upper_arm = 0.17;
+  p.forearm = 0.16;
+  const auto rs = run(tracker, g, 40, [&](int i) {
+    PuppetParams q = p;
+    q.arm_abduction = {0.35, 0.35};
+    q.arm_flexion = {ramp(i, 0, 30, 0.0, 0.4), ramp(i, 0, 30, 0.0, 0.4)};
+    q.elbow_flexion = {ramp(i, 0, 30, 0.3, 1.0), ramp(i, 0, 30, 0.3, 1.0)};
+    return q;
+  });
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << rs.back().reason;
+  const auto& b = rs.back().body;
+  const double reach = (p.upper_arm + p.forearm + 0.03) * p.height;
+  EXPECT_NEAR(b.arm + b.hand_to_elbow, reach, 0.02)
+      << "arm " << b.arm << " hand_to_elbow " << b.hand_to_elbow;
+  EXPECT_GE(b.arm, 0.17 * b.stature - 1e-9);
+  EXPECT_LE(b.arm, 0.21 * b.stature + 1e-9);
+  EXPECT_GE(b.hand_to_elbow, 0.12 * b.stature - 1e-9);
+  EXPECT_LE(b.hand_to_elbow, 0.20 * b.stature + 1e-9);
+  // The fixed ratios fall short of this puppet's reach.
+  TrackerOptions fixed = puppet_shoulders();
+  fixed.measure_arms = false;
+  Tracker unmeasured(fixed);
+  const auto ru = run(unmeasured, g, 40, [&](int i) {
+    PuppetParams q = p;
+    q.arm_abduction = {0.35, 0.35};
+    q.elbow_flexion = {ramp(i, 0, 30, 0.3, 1.0), ramp(i, 0, 30, 0.3, 1.0)};
+    return q;
+  });
+  EXPECT_GT(std::abs(ru.back().body.arm + ru.back().body.hand_to_elbow - reach), 0.02);
+}
+
+
 }  // namespace hullcap
