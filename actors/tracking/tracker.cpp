@@ -100,6 +100,8 @@ void TrackerOptions::check() const {
   require(elbow_guess_weight >= 0, "elbow_guess_weight",
           "must be >= 0 (samples per circle radius)");
   require(collide_continuity_margin >= 0, "collide_continuity_margin", "must be >= 0 m");
+  require(init_collide_apart_ratio >= 0 && init_collide_apart_ratio < 1, "init_collide_apart_ratio",
+          "must be in [0, 1) (of L_stat; 0 = off)");
   require(arm_swap_margin >= 0, "arm_swap_margin", "must be >= 0 samples");
   require(leg_reset_ratio == 0 || (leg_reset_ratio >= 1 && leg_reset_ratio <= 10),
           "leg_reset_ratio", "must be 0 (off) or in [1, 10] (thigh lengths)");
@@ -938,7 +940,10 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
     forearm_set(h0, f0);
     forearm_set(h1, f1);
     const bool collide = intersects(f0, f1);
-    if (init && collide && !warm_init_) {
+    const double apart = options_.init_collide_apart_ratio * body_.stature;
+    const bool sides_clear =
+        options_.init_collide_apart_ratio > 0 && std::abs((h0 - h1).dot(cur_.l2r)) >= apart;
+    if (init && collide && !warm_init_ && !sides_clear) {
       out.reason = "forearms not distinct (initialisation needs two)";
       return false;
     }

@@ -110,6 +110,12 @@ struct TrackerOptions {
   // only when the two assignments' distances to the previous hands differ
   // by less than this (m); a large value = always (the paper).
   double collide_continuity_margin = 0.05;
+  // Initialisation on touching forearms (hands holding an object, arms
+  // hanging at the sides joined through the pelvis) when the hands lie at
+  // least this far apart across D_l2r (/ L_stat); the forearms are then
+  // split by the plane halfway between the hands. 0 = the paper (two
+  // distinct forearms).
+  double init_collide_apart_ratio = 0.15;
   // Hands' sides checked by the arms: the hands swap when the two elbow
   // circles of the swapped assignment hold this many more limb-voxel samples
   // (of 12 per arm) than the kept one. 0 = off.

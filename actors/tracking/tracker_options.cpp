@@ -53,6 +53,7 @@ constexpr Named kFields[] = {
     {"elbow_guess_weight", &TrackerOptions::elbow_guess_weight},
     {"elbow_outward_score", &TrackerOptions::elbow_outward_score},
     {"collide_continuity_margin", &TrackerOptions::collide_continuity_margin},
+    {"init_collide_apart_ratio", &TrackerOptions::init_collide_apart_ratio},
     {"arm_swap_margin", &TrackerOptions::arm_swap_margin},
     {"hands_outside_head", &TrackerOptions::hands_outside_head},
     {"measure_arms", &TrackerOptions::measure_arms},

@@ -1165,4 +1165,55 @@ TEST(Tracker, MeasuresTheArmsReachWithinTheAnthropometricRange) {
 }
 
 
+TEST(Tracker, InitialisesOnForearmsJoinedByAHeldBarWhenTheHandsAreApart) {
+  // Both hands hold a bar in front of the pelvis, 0.54 m apart: the two
+  // forearm sets are one hull component (the paper's "two distinct
+  // forearms" never holds), but the hands lie well apart across D_l2r, so
+  // the plane halfway between them splits the forearms.
+  const GridSpec g = GridSpec::default_volume(128);
+  PuppetParams p;
+  p.arm_abduction = {0.1, 0.1};
+  p.arm_flexion = {0.3, 0.3};
+  p.elbow_flexion = {0.9, 0.9};
+  const BodyPose truth = puppet_pose(p);
+  Frame f;
+  voxelise_body(truth, g, f.sets);
+  const Eigen::Vector3d hl = truth.joints[idx(Joint::kHandL)];
+  const Eigen::Vector3d hr = truth.joints[idx(Joint::kHandR)];
+  ASSERT_GT((hl - hr).norm(), 0.5);
+  const double step = 0.5 * g.voxel_size().x();
+  for (double t = 0; t <= 1; t += step / (hl - hr).norm()) {
+    for (double dy = -0.015; dy <= 0.015; dy += step) {
+      for (double dz = -0.015; dz <= 0.015; dz += step) {
+        Eigen::Vector3i v;
+        if (!g.locate(hl + t * (hr - hl) + Eigen::Vector3d(0, dy, dz), &v)) continue;
+        if (f.sets.hull.get(v.x(), v.y(), v.z())) continue;
+        f.sets.hull.set(v.x(), v.y(), v.z());
+        f.sets.surface.push_back(g.index(v.x(), v.y(), v.z()));
+      }
+    }
+  }
+  TrackerOptions paper;
+  paper.init_collide_apart_ratio = 0;
+  Tracker waits(paper);
+  const PoseResult w = waits.update(f.input(g, 0));
+  EXPECT_EQ(w.state, TrackState::kInit);
+  EXPECT_NE(std::string(w.reason).find("forearms not distinct"), std::string::npos) << w.reason;
+  Tracker tracker;  // init_collide_apart_ratio 0.15
+  const PoseResult r = tracker.update(f.input(g, 0));
+  ASSERT_EQ(r.state, TrackState::kTracking) << r.reason;
+  EXPECT_EQ(r.hands, HandsCase::kTwoColliding);
+  EXPECT_TRUE(sides_kept(r, truth)) << describe(r, truth);
+  for (Joint k : {Joint::kHandL, Joint::kHandR, Joint::kElbowL, Joint::kElbowR}) {
+    EXPECT_LT(joint_error(r, truth, idx(k)), 0.06)
+        << kJointNames[static_cast<std::size_t>(idx(k))] << " " << describe(r, truth);
+  }
+  // Hands nearer than the ratio across the body (0.4 L, 0.7 m): still the
+  // paper's wait.
+  TrackerOptions wide;
+  wide.init_collide_apart_ratio = 0.4;
+  Tracker strict(wide);
+  EXPECT_EQ(strict.update(f.input(g, 0)).state, TrackState::kInit);
+}
+
 }  // namespace hullcap
