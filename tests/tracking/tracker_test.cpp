@@ -1164,7 +1164,6 @@ TEST(Tracker, MeasuresTheArmsReachWithinTheAnthropometricRange) {
   EXPECT_GT(std::abs(ru.back().body.arm + ru.back().body.hand_to_elbow - reach), 0.02);
 }
 
-
 TEST(Tracker, InitialisesOnForearmsJoinedByAHeldBarWhenTheHandsAreApart) {
   // Both hands hold a bar in front of the pelvis, 0.54 m apart: the two
   // forearm sets are one hull component (the paper's "two distinct
