@@ -1135,13 +1135,14 @@ TEST(Tracker, MeasuresTheArmsReachWithinTheAnthropometricRange) {
   PuppetParams p;
   p.upper_arm = 0.17;
   p.forearm = 0.16;
-  const auto rs = run(tracker, g, 40, [&](int i) {
+  const auto bend = [&](int i) {
     PuppetParams q = p;
     q.arm_abduction = {0.35, 0.35};
     q.arm_flexion = {ramp(i, 0, 30, 0.0, 0.4), ramp(i, 0, 30, 0.0, 0.4)};
     q.elbow_flexion = {ramp(i, 0, 30, 0.3, 1.0), ramp(i, 0, 30, 0.3, 1.0)};
     return q;
-  });
+  };
+  const auto rs = run(tracker, g, 40, bend);
   ASSERT_EQ(rs.back().state, TrackState::kTracking) << rs.back().reason;
   const auto& b = rs.back().body;
   const double reach = (p.upper_arm + p.forearm + 0.03) * p.height;
@@ -1155,12 +1156,7 @@ TEST(Tracker, MeasuresTheArmsReachWithinTheAnthropometricRange) {
   TrackerOptions fixed = puppet_shoulders();
   fixed.measure_arms = false;
   Tracker unmeasured(fixed);
-  const auto ru = run(unmeasured, g, 40, [&](int i) {
-    PuppetParams q = p;
-    q.arm_abduction = {0.35, 0.35};
-    q.elbow_flexion = {ramp(i, 0, 30, 0.3, 1.0), ramp(i, 0, 30, 0.3, 1.0)};
-    return q;
-  });
+  const auto ru = run(unmeasured, g, 40, bend);
   EXPECT_GT(std::abs(ru.back().body.arm + ru.back().body.hand_to_elbow - reach), 0.02);
 }
 
