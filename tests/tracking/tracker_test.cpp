@@ -1122,8 +1122,6 @@ TEST(Tracker, FlagsASecondPersonAndResumesWhenTheyLeave) {
   EXPECT_LT(mean_error(rs.back(), pa), 0.06);
 }
 
-}  // namespace
-
 TEST(Tracker, MeasuresTheArmsReachWithinTheAnthropometricRange) {
   // A puppet with a short upper arm and a long forearm (the daz clips'
   // proportions: 0.17 h and 0.19 h to the hand's centre, against the fixed
@@ -1211,4 +1209,5 @@ TEST(Tracker, InitialisesOnForearmsJoinedByAHeldBarWhenTheHandsAreApart) {
   EXPECT_EQ(strict.update(f.input(g, 0)).state, TrackState::kInit);
 }
 
+}  // namespace
 }  // namespace hullcap
