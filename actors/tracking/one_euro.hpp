@@ -26,8 +26,8 @@ class OneEuroFilter {
  private:
   OneEuroOptions options_;
   bool primed_ = false;
-  Joints15 x_{};
-  Joints15 dx_{};
+  Joints15 x_ = zero_joints();
+  Joints15 dx_ = zero_joints();
 };
 
 }  // namespace hullcap

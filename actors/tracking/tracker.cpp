@@ -1168,7 +1168,7 @@ void Tracker::fit_shoulders() {
   const double half = body_.shoulder_half_width;
   used_.assign(comps_.count(), 0);
   // The elbows on their circles, when the side check below has found them.
-  std::array<Vec3, 2> circle_elbow{};
+  std::array<Vec3, 2> circle_elbow{Vec3::Zero(), Vec3::Zero()};
   bool have_circle_elbows = false;
   if (options_.elbow_ik && have_limb_occ_ && options_.arm_swap_margin > 0 &&
       (hands_case_ == HandsCase::kTwoDistinct || hands_case_ == HandsCase::kTwoColliding)) {

@@ -315,8 +315,8 @@ struct Anthropometry {
 struct PoseResult {
   int frame = 0;
   TrackState state = TrackState::kInit;
-  bool has_joints = false;  // false until the first initialisation
-  Joints15 joints{};        // DESIGN order, world metres, z up
+  bool has_joints = false;          // false until the first initialisation
+  Joints15 joints = zero_joints();  // DESIGN order, world metres, z up
   std::array<bool, kNumJoints> tracked{};
   // Diagnostics.
   HandsCase hands = HandsCase::kNone;
@@ -355,7 +355,7 @@ class Tracker {
     Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   };
   struct Pose {
-    Joints15 j{};
+    Joints15 j = zero_joints();
     Eigen::Vector3d head_centre = Eigen::Vector3d::Zero();
     Eigen::Vector3d head_axis = Eigen::Vector3d::UnitZ();
     Eigen::Vector3d b2f = Eigen::Vector3d::UnitX();
@@ -452,8 +452,8 @@ class Tracker {
   bool measuring_ = false;                   // this frame is one of the refine frames
   Pose prev_{};
   Pose cur_{};
-  Joints15 last_good_{};  // joints of the last tracked frame
-  Joints15 prev2_j_{};    // joints of the frame before prev_, when tracked in a row
+  Joints15 last_good_ = zero_joints();  // joints of the last tracked frame
+  Joints15 prev2_j_ = zero_joints();    // joints of the frame before prev_, when tracked in a row
   bool have_prev2_ = false;
   Face face_{};
   Face new_face_{};

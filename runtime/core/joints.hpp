@@ -59,11 +59,18 @@ std::optional<Joint> joint_from_name(std::string_view name);
 
 // 15 joint positions in world metres (z up).
 using Joints15 = std::array<Eigen::Vector3d, kNumJoints>;
+// Eigen's fixed-size vectors are not zeroed by `{}` (their default constructor
+// leaves them uninitialised), so `Joints15 j{}` holds garbage: start from this.
+inline Joints15 zero_joints() {
+  Joints15 j;
+  for (auto& p : j) p.setZero();
+  return j;
+}
 
 // Everything the studio needs to dress a performer for one instant: the 15
 // truth joints plus the few extra points a body surface needs. World metres.
 struct BodyPose {
-  Joints15 joints{};
+  Joints15 joints = zero_joints();
   Eigen::Vector3d toe_l{0, 0, 0};  // end of the left foot (toe tip)
   Eigen::Vector3d toe_r{0, 0, 0};
   Eigen::Vector3d wrist_l{0, 0, 0};  // LeftHand joint (wrist); hand_l is mid-hand

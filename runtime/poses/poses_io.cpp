@@ -52,7 +52,7 @@ const nlohmann::json& field(const nlohmann::json& j, const char* name, const std
 
 Joints15 parse_joints(const nlohmann::json& j, const std::string& where) {
   if (!j.is_object()) throw Error(fmt::format("{}: 'joints' must be an object", where));
-  Joints15 out{};
+  Joints15 out = zero_joints();
   for (int i = 0; i < kNumJoints; ++i) {
     const std::string name(kJointNames[static_cast<std::size_t>(i)]);
     const auto it = j.find(name);

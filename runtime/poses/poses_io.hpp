@@ -24,7 +24,7 @@ struct PoseRecord {
   double t = 0;  // seconds since the start of the take
   TrackState state = TrackState::kInit;
   bool has_joints = false;
-  Joints15 joints{};
+  Joints15 joints = zero_joints();
   std::array<bool, kNumJoints> tracked{};
 };
 
@@ -38,7 +38,7 @@ std::vector<PoseRecord> read_poses(const std::filesystem::path& file);
 struct TruthRecord {
   int frame = 0;
   double t = 0;
-  Joints15 joints{};
+  Joints15 joints = zero_joints();
   bool in_volume = true;
 };
 std::string to_json_line(const TruthRecord& r);

@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <new>
 
 namespace hullcap {
 namespace {
@@ -20,6 +22,27 @@ PoseRecord sample_pose() {
     r.tracked[static_cast<std::size_t>(j)] = j % 3 != 0;
   }
   return r;
+}
+
+// A record constructed over memory full of garbage (as a stack slot or a
+// reused heap block can be) holds zero joints: `Joints15 joints{}` did not,
+// since Eigen's vectors are not zeroed by value-initialisation, and a take
+// written from a default truth record then held NaNs or garbage.
+template <typename Record>
+bool default_joints_are_zero() {
+  alignas(Record) unsigned char buf[sizeof(Record)];
+  std::memset(buf, 0xA5, sizeof(buf));
+  Record* r = new (buf) Record;
+  bool zero = true;
+  for (const auto& p : r->joints) zero = zero && p.x() == 0 && p.y() == 0 && p.z() == 0;
+  r->~Record();
+  return zero;
+}
+
+TEST(PoseRecord, DefaultRecordsHoldZeroJoints) {
+  EXPECT_TRUE(default_joints_are_zero<PoseRecord>());
+  EXPECT_TRUE(default_joints_are_zero<TruthRecord>());
+  EXPECT_TRUE(default_joints_are_zero<BodyPose>());
 }
 
 TEST(PoseRecord, RoundTripsThroughJsonLine) {

@@ -30,8 +30,8 @@ TEST(OneEuroFilter, FollowsFastMotionWithSmallLag) {
   OneEuroOptions o;
   o.beta = 5;
   OneEuroFilter f(o);
-  Joints15 j{};
-  Joints15 out{};
+  Joints15 j = zero_joints();
+  Joints15 out = zero_joints();
   for (int i = 0; i < 60; ++i) {
     for (auto& p : j) p = Eigen::Vector3d(2.0 * i / 30, 0, 0);  // 2 m/s
     out = f.apply(j, 1.0 / 30);
