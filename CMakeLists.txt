@@ -34,7 +34,10 @@ elseif(NOT HULLCAP_SANITIZE STREQUAL "none")
   message(FATAL_ERROR "HULLCAP_SANITIZE must be none, address or thread (got '${HULLCAP_SANITIZE}')")
 endif()
 
-if(CMAKE_BUILD_TYPE STREQUAL "Release" OR CMAKE_BUILD_TYPE STREQUAL "RelWithDebInfo")
+# -O3 for optimised builds, but not for sanitizer builds: those take their
+# optimisation from CMAKE_CXX_FLAGS_<CONFIG> (tools/test.sh builds them at -O1).
+if((CMAKE_BUILD_TYPE STREQUAL "Release" OR CMAKE_BUILD_TYPE STREQUAL "RelWithDebInfo")
+   AND HULLCAP_SANITIZE STREQUAL "none")
   add_compile_options(-O3)
 endif()
 

@@ -15,15 +15,17 @@ ctest --test-dir "$here/build" --output-on-failure -j"$jobs" --timeout 600
 [[ $quick -eq 1 ]] && exit 0
 
 # Sanitizer builds: only the targets listed in tests/tsan.txt (concurrency)
-# and tests/sanitize.txt (runtime, parsers, memory) are built and run, to keep
-# CI within its time budget.
+# and tests/sanitize.txt (runtime, parsers, memory, tracker) are built and run,
+# at -O1 with line tables only (-g1): a quarter of -O3 -g's compile time on
+# the tracker's tests, which keeps CI within its time budget.
 run_sanitized() {  # <thread|address> <list file>
   local san="$1" list="$2" dir="$here/build-$1"
   local targets
   targets=$(grep -v '^[[:space:]]*\(#\|$\)' "$list" | tr '\n' ' ')
   [[ -n "$targets" ]] || return 0
   cmake -S "$here" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHULLCAP_SANITIZE="$san" \
-    -DHULLCAP_BUILD_BENCHMARKS=OFF -DHULLCAP_WITH_EGL=OFF >/dev/null
+    -DHULLCAP_BUILD_BENCHMARKS=OFF -DHULLCAP_WITH_EGL=OFF "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+    >/dev/null
   # shellcheck disable=SC2086
   cmake --build "$dir" -j"$jobs" --target $targets
   local t exe
