@@ -140,6 +140,7 @@ void TrackerOptions::check() const {
   require(epsilon_torso > 0, "epsilon_torso", "must be > 0 m");
   require(torso_max_iterations >= 1, "torso_max_iterations", "must be >= 1");
   require(min_skin_component >= 1, "min_skin_component", "must be >= 1 voxel");
+  require(init_min_skin_component >= 0, "init_min_skin_component", "must be >= 0 voxels (0 = off)");
   require(min_skin_area >= 0, "min_skin_area", "must be >= 0 m^2");
   require(min_component >= 1, "min_component", "must be >= 1 voxel");
   require(cross_ratio > 0, "cross_ratio", "must be > 0 (of L_stat)");
@@ -900,6 +901,58 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
   for (std::uint32_t m : hand_skin_) tmp_ids_.push_back(skin_ids_[m]);
   Components& hands = hand_comps_;
   labeler_.label(grid_, tmp_ids_, hands, min_skin_voxels_);
+  if (init && !warm_init_ && hands.count() == 1 && options_.init_min_skin_component > 0 &&
+      static_cast<std::size_t>(options_.init_min_skin_component) < min_skin_voxels_) {
+    // A hand seen by fewer skin voxels than a hand should be (hanging at the
+    // side, on a coarse grid) counts at initialisation when it lies across
+    // D_l2r from the blob: all skin voxels within reach, outside the face
+    // component and the head, relabelled down to init_min_skin_component.
+    init_mark_.assign(skin_pts_.size(), 0);
+    if (face_comp_ >= 0) {
+      for (std::uint32_t m : comps_.component(static_cast<std::size_t>(face_comp_))) {
+        init_mark_[m] = 1;
+      }
+    }
+    init_skin_.clear();
+    init_ids_.clear();
+    for (std::size_t m = 0; m < skin_pts_.size(); ++m) {
+      if (init_mark_[m] != 0 || (skin_pts_[m] - bf).squaredNorm() > reach2) continue;
+      if (options_.hands_outside_head && (skin_pts_[m] - hcf).squaredNorm() < head2) continue;
+      init_skin_.push_back(static_cast<std::uint32_t>(m));
+      init_ids_.push_back(skin_ids_[m]);
+    }
+    labeler_.label(grid_, init_ids_, init_hands_,
+                   static_cast<std::size_t>(options_.init_min_skin_component));
+    // The blob seen before is the largest; the other hand is the component
+    // across D_l2r from it that lies farthest out (stray skin voxels sit
+    // nearer the midline: the crotch, a thigh's edge).
+    auto lateral = [&](std::size_t c) {
+      double sum = 0;
+      for (std::uint32_t m : init_hands_.component(c)) {
+        sum += (skin_pts_[init_skin_[m]].cast<double>() - cur_.b).dot(cur_.l2r);
+      }
+      return sum / static_cast<double>(init_hands_.size(c));
+    };
+    const double lat0 = init_hands_.count() > 0 ? lateral(0) : 0;
+    std::size_t other = 0;
+    double other_lat = 0;
+    for (std::size_t c = 1; c < init_hands_.count(); ++c) {
+      const double lat = lateral(c);
+      if (lat * lat0 < 0 && std::abs(lat) > other_lat) {
+        other = c;
+        other_lat = std::abs(lat);
+      }
+    }
+    if (other > 0) {
+      // hands = the two components, positions into init_skin_.
+      hands.members.assign(init_hands_.component(0).begin(), init_hands_.component(0).end());
+      const auto o = init_hands_.component(other);
+      hands.members.insert(hands.members.end(), o.begin(), o.end());
+      hands.offsets = {0, static_cast<std::uint32_t>(init_hands_.size(0)),
+                       static_cast<std::uint32_t>(hands.members.size())};
+      std::swap(hand_skin_, init_skin_);
+    }
+  }
   auto hand_centre = [&](std::size_t c) {
     Vec3 s = Vec3::Zero();
     for (std::uint32_t m : hands.component(c)) s += skin_pts_[hand_skin_[m]].cast<double>();

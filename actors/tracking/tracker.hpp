@@ -116,6 +116,12 @@ struct TrackerOptions {
   // split by the plane halfway between the hands. 0 = the paper (two
   // distinct forearms).
   double init_collide_apart_ratio = 0.15;
+  // Initialisation on a hand seen by few skin voxels (a hand hanging at the
+  // side, on a coarse grid): when the hands show as one blob, skin
+  // components down to this size (voxels) count, and the one across D_l2r
+  // from the blob that lies farthest out is the other hand. 0 = off (the
+  // paper: two hands of min_skin_component / min_skin_area).
+  int init_min_skin_component = 1;
   // Hands' sides checked by the arms: the hands swap when the two elbow
   // circles of the swapped assignment hold this many more limb-voxel samples
   // (of 12 per arm) than the kept one. 0 = off.
@@ -484,6 +490,11 @@ class Tracker {
   bool have_limb_occ_ = false;
   std::vector<std::uint32_t> hand_skin_;  // skin positions of the hand candidates
   Components hand_comps_;
+  // Scratch: the hands relabelled at an initialisation (init_min_skin_component).
+  Components init_hands_;
+  std::vector<std::uint32_t> init_skin_;  // positions into the skin set
+  std::vector<std::uint32_t> init_ids_;
+  std::vector<std::uint8_t> init_mark_;
   std::array<std::vector<std::uint32_t>, 4> leg_sets_;  // thigh_l, calf_l, thigh_r, calf_r
   std::vector<std::int8_t> leg_side_;  // per active position: 0 left leg, 1 right, -1 not known
 };

@@ -54,6 +54,7 @@ constexpr Named kFields[] = {
     {"elbow_outward_score", &TrackerOptions::elbow_outward_score},
     {"collide_continuity_margin", &TrackerOptions::collide_continuity_margin},
     {"init_collide_apart_ratio", &TrackerOptions::init_collide_apart_ratio},
+    {"init_min_skin_component", &TrackerOptions::init_min_skin_component},
     {"arm_swap_margin", &TrackerOptions::arm_swap_margin},
     {"hands_outside_head", &TrackerOptions::hands_outside_head},
     {"measure_arms", &TrackerOptions::measure_arms},

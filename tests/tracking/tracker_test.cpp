@@ -1064,6 +1064,63 @@ TEST(Tracker, InitialisesWithTheFeetTogether) {
   EXPECT_STREQ(s.reason, "feet joined (initialisation needs two foot components)");
 }
 
+TEST(Tracker, InitialisesOnAHandSeenByOneSkinVoxel) {
+  // Arms hanging at the sides on a coarse grid: the right hand shows one
+  // skin voxel, below min_skin_area, and a stray skin voxel lies at the
+  // right thigh's inner edge. The paper's initialisation waits for two hands.
+  const GridSpec g = GridSpec::default_volume(128);
+  PuppetParams p;
+  p.arm_abduction = {0.15, 0.15};
+  p.elbow_flexion = {0.1, 0.1};
+  const BodyPose pose = puppet_pose(p);
+  Frame f;
+  voxelise_body(pose, g, f.sets);
+  const Eigen::Vector3d hand_r = pose.joints[static_cast<std::size_t>(idx(Joint::kHandR))];
+  std::vector<std::uint32_t> skin;
+  std::uint32_t kept = 0;
+  double nearest = 1e9;
+  for (std::uint32_t v : f.sets.skin) {
+    const Eigen::Vector3d c = g.centre(v);
+    const double d = (c - hand_r).norm();
+    if (d > 0.1) {
+      skin.push_back(v);
+    } else if (d < nearest) {
+      nearest = d;
+      kept = v;
+    }
+  }
+  ASSERT_LT(nearest, 0.1);
+  skin.push_back(kept);
+  // The stray voxel: on the surface, 25 cm below the pelvis and 3 cm right
+  // of the midline (the subject's right is -y), on the right hand's side.
+  const Eigen::Vector3d pelvis = pose.joints[static_cast<std::size_t>(idx(Joint::kPelvis))];
+  std::uint32_t stray = 0;
+  double best = 1e9;
+  for (std::uint32_t v : f.sets.surface) {
+    const Eigen::Vector3d c = g.centre(v);
+    const double d = (c - (pelvis + Eigen::Vector3d(0, -0.03, -0.25))).norm();
+    if (d < best) {
+      best = d;
+      stray = v;
+    }
+  }
+  skin.push_back(stray);
+  std::sort(skin.begin(), skin.end());
+  skin.erase(std::unique(skin.begin(), skin.end()), skin.end());
+  f.sets.skin = skin;
+  TrackerOptions paper = fixed_legs();
+  paper.init_min_skin_component = 0;
+  Tracker waits(paper);
+  const PoseResult w = waits.update(f.input(g, 0));
+  EXPECT_EQ(w.state, TrackState::kInit);
+  EXPECT_STREQ(w.reason, "one hand blob (initialisation needs two distinct hands)");
+  Tracker tracker(fixed_legs());
+  const PoseResult r = tracker.update(f.input(g, 0));
+  ASSERT_EQ(r.state, TrackState::kTracking) << r.reason;
+  EXPECT_LT(joint_error(r, pose, idx(Joint::kHandR)), 0.05) << describe(r, pose);
+  EXPECT_LT(joint_error(r, pose, idx(Joint::kHandL)), 0.05) << describe(r, pose);
+}
+
 }  // namespace
 }  // namespace hullcap
 
