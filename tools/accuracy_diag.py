@@ -2,7 +2,7 @@
 """Tracker diagnostics on the accuracy clips (tools/accuracy_report.py's takes).
 
   tools/accuracy_diag.py run TAG [--grid 128] [--noise 0] [--set name=value ...] [--log]
-                                 [--clip-set report|held-out]
+                                 [--clip-set report|held-out] [--rig-yaw DEG]
       replays the clips with tracker options (`hullcap run --tracker-set`), writes
       WORK/diag/TAG_g<grid>_n<noise>/<clip>/, prints MPJPE per clip, per joint, mean.
       The clips are the report's (default), or every other clip under --clips
@@ -23,6 +23,7 @@ skipped, as `hullcap eval` does. Takes are rendered on first use into WORK
 """
 import argparse
 import json
+import re
 import math
 import os
 import subprocess
@@ -31,19 +32,19 @@ from concurrent.futures import ThreadPoolExecutor
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(HERE, "tools"))
-from accuracy_report import CLIPS, JOINTS, has_estimate, held_out  # noqa: E402
+from accuracy_report import CLIPS, JOINTS, has_estimate, held_out, take_name  # noqa: E402
 
 
-def take_dir(work, clip, noise):
-    return os.path.join(work, f"{clip.replace('/', '_')}_n{noise:g}")
+def take_dir(work, clip, noise, yaw=0.0):
+    return os.path.join(work, take_name(clip, noise, yaw))
 
 
-def render(hullcap, clips_dir, work, clip, noise, seconds):
-    take = take_dir(work, clip, noise)
+def render(hullcap, clips_dir, work, clip, noise, seconds, yaw=0.0):
+    take = take_dir(work, clip, noise, yaw)
     if os.path.exists(os.path.join(take, "take.json")):
         return take
     cmd = [hullcap, "studio", "--out", take, "--motion", os.path.join(clips_dir, clip),
-           "--noise", str(noise)]
+           "--noise", str(noise)] + (["--rig-yaw", f"{yaw:g}"] if yaw else [])
     # A clip shorter than the request is rendered whole, as accuracy_report.py does.
     if subprocess.run(cmd + ["--frames", str(int(seconds * 30))], capture_output=True).returncode:
         subprocess.run(cmd, capture_output=True, check=True)
@@ -51,10 +52,11 @@ def render(hullcap, clips_dir, work, clip, noise, seconds):
 
 
 def cmd_run(a):
-    out_root = os.path.join(a.work, "diag", f"{a.tag}_g{a.grid}_n{a.noise:g}")
+    out_root = os.path.join(a.work, "diag", a.tag + "_g" + str(a.grid) + "_" +
+                            take_name("", a.noise, a.rig_yaw)[1:])
 
     def one(clip):
-        take = render(a.hullcap, a.clips, a.work, clip, a.noise, a.seconds)
+        take = render(a.hullcap, a.clips, a.work, clip, a.noise, a.seconds, a.rig_yaw)
         out = os.path.join(out_root, clip.replace("/", "_"))
         cmd = [a.hullcap, "run", "--take", take, "--out", out, "--grid", str(a.grid),
                "--no-progress", "--threads", "1"]
@@ -112,9 +114,10 @@ def cross(p, q):
 
 def pairs(out, work):
     """(clip folder name, truth record, pose record) of every in-volume frame."""
-    noise = float(os.path.basename(os.path.normpath(out)).rsplit("_n", 1)[-1])
+    # OUT ends in _n<noise> or _n<noise>_yaw<degrees> (run's naming).
+    m = re.search(r"_(n[0-9.]+(?:_yaw-?[0-9.]+)?)$", os.path.basename(os.path.normpath(out)))
     for name in sorted(os.listdir(out)):
-        take = os.path.join(work, f"{name}_n{noise:g}")
+        take = os.path.join(work, f"{name}_{m.group(1)}")
         with open(os.path.join(take, "truth.jsonl")) as f:
             truth = [json.loads(line) for line in f]
         with open(os.path.join(out, name, "poses.jsonl")) as f:
@@ -200,6 +203,8 @@ def main():
     r.add_argument("--log", action="store_true", help="also write tracker.jsonl")
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--clip-set", choices=["report", "held-out"], default="report")
+    r.add_argument("--rig-yaw", type=float, default=0.0,
+                   help="degrees the rig is turned (hullcap studio --rig-yaw); takes WORK/*_yaw<deg>")
     b = sp.add_parser("bias")
     b.add_argument("out")
     b.add_argument("--clip", default="")

@@ -71,6 +71,10 @@ def main():
     ap.add_argument("--only", default="", help="comma-separated subset of clips")
     ap.add_argument("--held-out-grids", default="128",
                     help="grids for the held-out clips (every other clip under --clips); '' = none")
+    ap.add_argument("--rig-yaws", default="45",
+                    help="the clips again, clean, with the rig turned by these degrees "
+                         "(`hullcap studio --rig-yaw`); '' = none")
+    ap.add_argument("--yaw-grids", default="128,64", help="grids for the turned rigs")
     a = ap.parse_args()
     clips = a.only.split(",") if a.only else CLIPS
     grids = [int(g) for g in a.grids.split(",")]
@@ -79,11 +83,20 @@ def main():
     rows = measure(a, clips, grids, noises, frames)
     ho_grids = [int(g) for g in a.held_out_grids.split(",") if g]
     ho_rows = measure(a, held_out(a.clips), ho_grids, noises, frames) if ho_grids and not a.only else []
-    write(a, rows, grids, noises, ho_rows, ho_grids)
+    yaw_grids = [int(g) for g in a.yaw_grids.split(",") if g]
+    yaw_rows = []
+    for yaw in (float(y) for y in a.rig_yaws.split(",") if y):
+        yaw_rows += measure(a, clips, yaw_grids, [0.0], frames, yaw)
+    write(a, rows, grids, noises, ho_rows, ho_grids, yaw_rows, yaw_grids)
     print(f"wrote {a.out}")
 
 
-def measure(a, clips, grids, noises, frames):
+def take_name(clip, noise, yaw=0.0):
+    """The take folder's name in WORK (shared with accuracy_diag.py)."""
+    return f"{clip.replace('/', '_')}_n{noise:g}" + (f"_yaw{yaw:g}" if yaw else "")
+
+
+def measure(a, clips, grids, noises, frames, yaw=0.0):
     rows = []
     for clip in clips:
         bvh = os.path.join(a.clips, clip)
@@ -91,9 +104,11 @@ def measure(a, clips, grids, noises, frames):
             sys.stderr.write(f"skip {clip}: {bvh} not found\n")
             continue
         for noise in noises:
-            take = os.path.join(a.work, f"{clip.replace('/', '_')}_n{noise:g}")
+            take = os.path.join(a.work, take_name(clip, noise, yaw))
             if not os.path.exists(os.path.join(take, "take.json")):
                 studio = [a.hullcap, "studio", "--out", take, "--motion", bvh, "--noise", str(noise)]
+                if yaw:
+                    studio += ["--rig-yaw", f"{yaw:g}"]
                 # A clip shorter than --seconds is rendered whole (studio's default).
                 if run(studio + ["--frames", str(frames)], quiet=True) is None and run(studio) is None:
                     continue
@@ -112,14 +127,63 @@ def measure(a, clips, grids, noises, frames):
                 with open(os.path.join(out, "summary.json")) as f:
                     summ = json.load(f)
                 rows.append({"clip": clip, "noise": noise, "grid": grid, "eval": ev,
-                             "fps": summ["fps"], "wall": time.time() - t0})
-                print(f"{clip} noise={noise:g} grid={grid}: mpjpe={ev['mpjpe_mm']:.1f} mm "
+                             "fps": summ["fps"], "wall": time.time() - t0, "yaw": yaw})
+                print(f"{clip} noise={noise:g} grid={grid} yaw={yaw:g}: mpjpe={ev['mpjpe_mm']:.1f} mm "
                       f"pck100={ev['pck100']:.3f} lost={ev['lost_frames']} fps={summ['fps']:.1f}",
                       flush=True)
     return rows
 
 
-def write(a, rows, grids, noises, ho_rows, ho_grids):
+def summary_table(f, rows, grids, noises):
+    """Mean MPJPE (clips with estimates), mean PCK@100 and the longest loss per grid and noise."""
+    f.write("\n| grid | noise | clips | MPJPE mm (clips with estimates) | PCK@100 | longest loss s |\n")
+    f.write("|---|---|---|---|---|---|\n")
+    for grid in grids:
+        for noise in noises:
+            sel = [r for r in rows if r["grid"] == grid and r["noise"] == noise]
+            est = [r for r in sel if has_estimate(r["eval"])]
+            if not est:
+                continue
+            mp = sum(r["eval"]["mpjpe_mm"] for r in est) / len(est)
+            pck = sum(r["eval"]["pck100"] for r in sel) / len(sel)
+            ll = max(r["eval"]["longest_lost_s"] for r in sel)
+            f.write(f"| {grid} | {noise:g} | {len(est)} of {len(sel)} | **{mp:.1f}** | "
+                    f"{100*pck:.1f}% | {ll:.2f} |\n")
+
+
+def write_yaw(f, rows, yaw_rows, yaw_grids):
+    for yaw in sorted({r["yaw"] for r in yaw_rows}):
+        sel = [r for r in yaw_rows if r["yaw"] == yaw]
+        f.write(f"\n## The rig turned {yaw:g} degrees\n\n"
+                f"The clips above, clean, rendered with `hullcap studio --rig-yaw {yaw:g}`: the "
+                "same four cameras turned about the vertical, so that a performer who faced "
+                "one camera faces between two. The clips' performers mostly face along the "
+                "world's x axis, i.e. towards a camera of the unturned rig; a user's performer "
+                "faces anywhere. The unturned rig's figures for the same clips (first table) are "
+                "summarised after this one's, and compared per joint.\n\n")
+        f.write("| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s |\n")
+        f.write("|---|---|---|---|---|---|---|---|\n")
+        for r in sel:
+            f.write(clip_row(r, fps=False))
+        f.write(f"\nTurned {yaw:g} degrees:\n")
+        summary_table(f, sel, yaw_grids, [0.0])
+        f.write("\nUnturned:\n")
+        summary_table(f, rows, yaw_grids, [0.0])
+        for grid in yaw_grids:
+            turned = [r for r in sel if r["grid"] == grid and has_estimate(r["eval"])]
+            plain = [r for r in rows if r["grid"] == grid and r["noise"] == 0 and
+                     has_estimate(r["eval"])]
+            if not turned or not plain:
+                continue
+            f.write(f"\nPer joint, grid {grid}, clean (MPJPE mm, mean over clips):\n\n"
+                    f"| joint | unturned | turned {yaw:g} |\n|---|---|---|\n")
+            for j in JOINTS:
+                u = sum(r["eval"]["joints"][j]["mpjpe_mm"] for r in plain) / len(plain)
+                t = sum(r["eval"]["joints"][j]["mpjpe_mm"] for r in turned) / len(turned)
+                f.write(f"| {j} | {u:.0f} | {t:.0f} |\n")
+
+
+def write(a, rows, grids, noises, ho_rows, ho_grids, yaw_rows=(), yaw_grids=()):
     with open(a.out, "w") as f:
         f.write("# Accuracy against the studio's truth\n\n")
         f.write(f"Generated by `tools/accuracy_report.py` ({time.strftime('%Y-%m-%d')}): each clip "
@@ -148,6 +212,8 @@ def write(a, rows, grids, noises, ho_rows, ho_grids):
                 mean = sum(r["eval"]["mpjpe_mm"] for r in sel) / len(sel)
                 f.write(f"| **all** | " + " | ".join(f"{r['eval']['mpjpe_mm']:.0f}" for r in sel) +
                         f" | **{mean:.1f}** |\n")
+        if yaw_rows:
+            write_yaw(f, rows, yaw_rows, yaw_grids)
         if not ho_rows:
             return
         f.write("\n## Held-out clips\n\n"
@@ -161,19 +227,7 @@ def write(a, rows, grids, noises, ho_rows, ho_grids):
         f.write("|---|---|---|---|---|---|---|---|\n")
         for r in ho_rows:
             f.write(clip_row(r, fps=False))
-        f.write("\n| grid | noise | clips | MPJPE mm (clips with estimates) | PCK@100 | longest loss s |\n")
-        f.write("|---|---|---|---|---|---|\n")
-        for grid in ho_grids:
-            for noise in noises:
-                sel = [r for r in ho_rows if r["grid"] == grid and r["noise"] == noise]
-                est = [r for r in sel if has_estimate(r["eval"])]
-                if not est:
-                    continue
-                mp = sum(r["eval"]["mpjpe_mm"] for r in est) / len(est)
-                pck = sum(r["eval"]["pck100"] for r in sel) / len(sel)
-                ll = max(r["eval"]["longest_lost_s"] for r in sel)
-                f.write(f"| {grid} | {noise:g} | {len(est)} of {len(sel)} | **{mp:.1f}** | "
-                        f"{100*pck:.1f}% | {ll:.2f} |\n")
+        summary_table(f, ho_rows, ho_grids, noises)
 
 
 if __name__ == "__main__":

@@ -30,6 +30,9 @@ void RigOptions::check() const {
     throw Error(fmt::format("rig: k1 must be in [-0.3, 0.3], got {}", k1));
   if (!(jitter >= 0 && jitter <= 3))
     throw Error(fmt::format("rig: jitter must be in [0, 3], got {}", jitter));
+  if (!(yaw_deg >= -360 && yaw_deg <= 360)) {
+    throw Error(fmt::format("rig: yaw_deg must be in [-360, 360] degrees, got {}", yaw_deg));
+  }
   if (margin_px < 0) throw Error(fmt::format("rig: margin_px must be >= 0, got {}", margin_px));
   volume.check();
 }
@@ -67,7 +70,8 @@ Rig make_rig(const RigOptions& o) {
   const double j = o.jitter;
   Rig rig;
   for (int i = 0; i < o.cameras; ++i) {
-    const double angle = 2.0 * M_PI * i / o.cameras + j * uni(rng) * 3.0 * M_PI / 180.0;
+    const double angle =
+        2.0 * M_PI * i / o.cameras + o.yaw_deg * M_PI / 180.0 + j * uni(rng) * 3.0 * M_PI / 180.0;
     const double r = o.radius + j * 0.1 * uni(rng);
     const double h = o.camera_height + j * 0.1 * uni(rng);
     const Eigen::Vector3d position(r * std::cos(angle), r * std::sin(angle), h);

@@ -19,6 +19,7 @@ struct RigOptions {
   double hfov_deg = 65.0;      // degrees: nominal horizontal field of view
   double k1 = -0.08;           // radial distortion (normalised units), mild barrel
   double jitter = 1.0;         // ratio: 0 = perfectly regular rig, 1 = webcam-like variations
+  double yaw_deg = 0;          // degrees: the whole ring turned counter-clockwise (cam0 off +x)
   std::uint64_t seed = 1;      // per-camera variations
   // The focal length is reduced where needed so that this whole box (the
   // default capture volume) stays inside every image with a margin.
@@ -28,7 +29,8 @@ struct RigOptions {
   void check() const;  // throws hullcap::Error naming the bad field
 };
 
-// Cameras named cam0..cam<N-1>, cam0 on the +x axis, going counter-clockwise.
+// Cameras named cam0..cam<N-1>, cam0 on the +x axis turned by yaw_deg, going
+// counter-clockwise.
 Rig make_rig(const RigOptions& options);
 
 // True when every corner of `volume` projects inside the camera's image with

@@ -65,6 +65,8 @@ case "$case_name" in
     printf 'HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition\n' >bad.bvh
     expect_error "bad.bvh:[0-9]+" "$hc" studio --out t --motion bad.bvh
     expect_ok studio "$hc" studio --out take --frames 12 --cameras 3 --size 320x240
+    expect_error "rig-yaw.*rig" "$hc" studio --out t --frames 2 --rig take/rig.yaml --rig-yaw 45
+    expect_error "rig-yaw" "$hc" studio --out t --frames 2 --rig-yaw 400
     expect_ok run "$hc" run --take take --out out --grid 64 --no-progress
     expect_error "no_such_option" "$hc" run --take take --out out5 --tracker-set no_such_option=1
     expect_error "pelvis_ratio" "$hc" run --take take --out out5 --tracker-set pelvis_ratio=7

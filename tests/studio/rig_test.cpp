@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include <cmath>
 #include <filesystem>
 
 namespace hullcap {
@@ -50,6 +51,24 @@ TEST(StudioRig, SeedVariesTheCamerasAndIsDeterministic) {
   EXPECT_TRUE(a.cameras[1].K.isApprox(b.cameras[1].K));
   EXPECT_TRUE(a.cameras[1].t.isApprox(b.cameras[1].t));
   EXPECT_FALSE(a.cameras[1].t.isApprox(c.cameras[1].t));
+}
+
+TEST(StudioRig, YawTurnsTheWholeRing) {
+  // cam0 on the +x axis, turned by yaw_deg counter-clockwise; the others
+  // keep their spacing, and every camera still sees the whole volume.
+  RigOptions o;
+  o.jitter = 0;
+  o.yaw_deg = 45;
+  const Rig rig = make_rig(o);
+  for (int i = 0; i < rig.size(); ++i) {
+    const Camera& c = rig.cameras[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d centre = -c.R.transpose() * c.t;
+    const double want = (45.0 + 90.0 * i) * M_PI / 180.0;
+    EXPECT_NEAR(std::atan2(centre.y(), centre.x()), std::remainder(want, 2 * M_PI), 1e-9) << i;
+    EXPECT_TRUE(volume_visible(c, o.volume, o.margin_px)) << i;
+  }
+  o.yaw_deg = 400;
+  EXPECT_THROW(make_rig(o), Error);
 }
 
 TEST(StudioRig, RoundTripsThroughRigYaml) {

@@ -38,6 +38,7 @@ struct StudioArgs {
   double noise = 2.0;
   std::uint64_t seed = 1;
   std::string rig;
+  double rig_yaw = 0;
   bool masks = false;
   double scale = 0;
   std::string format = "jpg";
@@ -51,6 +52,7 @@ struct StudioArgs {
   int contact_frame = -1;
   CLI::Option* cameras_opt = nullptr;
   CLI::Option* size_opt = nullptr;
+  CLI::Option* rig_yaw_opt = nullptr;
 };
 
 std::pair<int, int> parse_size(const std::string& s) {
@@ -90,6 +92,10 @@ MotionClip load_clip(const StudioArgs& a) {
 
 Rig make_studio_rig(const StudioArgs& a) {
   if (!a.rig.empty()) {
+    if (a.rig_yaw_opt->count() > 0) {
+      throw Error(
+          fmt::format("--rig-yaw turns the generated rig; it conflicts with --rig {}", a.rig));
+    }
     Rig rig = read_rig(a.rig);
     if (a.cameras_opt->count() > 0 && rig.size() != a.cameras) {
       throw Error(fmt::format("--cameras {} conflicts with --rig {} ({} cameras)", a.cameras, a.rig,
@@ -117,6 +123,7 @@ Rig make_studio_rig(const StudioArgs& a) {
   ro.cameras = a.cameras;
   std::tie(ro.width, ro.height) = parse_size(a.size);
   ro.seed = a.seed;
+  ro.yaw_deg = a.rig_yaw;
   return make_rig(ro);
 }
 
@@ -180,6 +187,7 @@ int run_studio(const StudioArgs& a) {
                              {"girth", a.girth},
                              {"height_m", clip.height_m}};
   info.extra["rig"] = a.rig.empty() ? "generated" : a.rig;
+  if (a.rig.empty()) info.extra["rig_yaw_deg"] = a.rig_yaw;
   TakeWriter writer(a.out, info, source.rig());
   for (int c = 0; c < source.cameras(); ++c) {
     cv::Mat bg;
@@ -288,6 +296,12 @@ HULLCAP_COMMAND(
       app.add_option("--seed", a->seed, "seed of the rig variations and the noise")
           ->capture_default_str();
       app.add_option("--rig", a->rig, "use this rig.yaml instead of generating one");
+      a->rig_yaw_opt =
+          app.add_option("--rig-yaw", a->rig_yaw,
+                         "degrees the generated rig is turned about the vertical (45 with 4 "
+                         "cameras: the performer faces between two)")
+              ->check(CLI::Range(-360.0, 360.0))
+              ->capture_default_str();
       app.add_flag("--masks", a->masks, "also write the true silhouette and skin masks");
       app.add_option("--scale", a->scale, "metres per BVH unit (0 = per dialect / detected)")
           ->capture_default_str();
