@@ -3,6 +3,7 @@
 
   tools/accuracy_diag.py run TAG [--grid 128] [--noise 0] [--set name=value ...] [--log]
                                  [--clip-set report|held-out] [--rig-yaw DEG]
+                                 [--cameras N]
       replays the clips with tracker options (`hullcap run --tracker-set`), writes
       WORK/diag/TAG_g<grid>_n<noise>/<clip>/, prints MPJPE per clip, per joint, mean.
       The clips are the report's (default), or every other clip under --clips
@@ -35,16 +36,17 @@ sys.path.insert(0, os.path.join(HERE, "tools"))
 from accuracy_report import CLIPS, JOINTS, has_estimate, held_out, take_name  # noqa: E402
 
 
-def take_dir(work, clip, noise, yaw=0.0):
-    return os.path.join(work, take_name(clip, noise, yaw))
+def take_dir(work, clip, noise, yaw=0.0, cameras=4):
+    return os.path.join(work, take_name(clip, noise, yaw, cameras))
 
 
-def render(hullcap, clips_dir, work, clip, noise, seconds, yaw=0.0):
-    take = take_dir(work, clip, noise, yaw)
+def render(hullcap, clips_dir, work, clip, noise, seconds, yaw=0.0, cameras=4):
+    take = take_dir(work, clip, noise, yaw, cameras)
     if os.path.exists(os.path.join(take, "take.json")):
         return take
     cmd = [hullcap, "studio", "--out", take, "--motion", os.path.join(clips_dir, clip),
-           "--noise", str(noise)] + (["--rig-yaw", f"{yaw:g}"] if yaw else [])
+           "--noise", str(noise), "--cameras", str(cameras)] + (
+               ["--rig-yaw", f"{yaw:g}"] if yaw else [])
     # A clip shorter than the request is rendered whole, as accuracy_report.py does.
     if subprocess.run(cmd + ["--frames", str(int(seconds * 30))], capture_output=True).returncode:
         subprocess.run(cmd, capture_output=True, check=True)
@@ -53,10 +55,11 @@ def render(hullcap, clips_dir, work, clip, noise, seconds, yaw=0.0):
 
 def cmd_run(a):
     out_root = os.path.join(a.work, "diag", a.tag + "_g" + str(a.grid) + "_" +
-                            take_name("", a.noise, a.rig_yaw)[1:])
+                            take_name("", a.noise, a.rig_yaw, a.cameras)[1:])
 
     def one(clip):
-        take = render(a.hullcap, a.clips, a.work, clip, a.noise, a.seconds, a.rig_yaw)
+        take = render(a.hullcap, a.clips, a.work, clip, a.noise, a.seconds, a.rig_yaw,
+                      a.cameras)
         out = os.path.join(out_root, clip.replace("/", "_"))
         cmd = [a.hullcap, "run", "--take", take, "--out", out, "--grid", str(a.grid),
                "--no-progress", "--threads", "1"]
@@ -114,8 +117,9 @@ def cross(p, q):
 
 def pairs(out, work):
     """(clip folder name, truth record, pose record) of every in-volume frame."""
-    # OUT ends in _n<noise> or _n<noise>_yaw<degrees> (run's naming).
-    m = re.search(r"_(n[0-9.]+(?:_yaw-?[0-9.]+)?)$", os.path.basename(os.path.normpath(out)))
+    # OUT ends in _n<noise>[_yaw<degrees>][_c<cameras>] (run's naming).
+    m = re.search(r"_(n[0-9.]+(?:_yaw-?[0-9.]+)?(?:_c[0-9]+)?)$",
+                  os.path.basename(os.path.normpath(out)))
     for name in sorted(os.listdir(out)):
         take = os.path.join(work, f"{name}_{m.group(1)}")
         with open(os.path.join(take, "truth.jsonl")) as f:
@@ -205,6 +209,7 @@ def main():
     r.add_argument("--clip-set", choices=["report", "held-out"], default="report")
     r.add_argument("--rig-yaw", type=float, default=0.0,
                    help="degrees the rig is turned (hullcap studio --rig-yaw); takes WORK/*_yaw<deg>")
+    r.add_argument("--cameras", type=int, default=4, help="cameras of the rig; takes WORK/*_c<n>")
     b = sp.add_parser("bias")
     b.add_argument("out")
     b.add_argument("--clip", default="")

@@ -71,10 +71,10 @@ def main():
     ap.add_argument("--only", default="", help="comma-separated subset of clips")
     ap.add_argument("--held-out-grids", default="128",
                     help="grids for the held-out clips (every other clip under --clips); '' = none")
-    ap.add_argument("--rig-yaws", default="45",
-                    help="the clips again, clean, with the rig turned by these degrees "
-                         "(`hullcap studio --rig-yaw`); '' = none")
-    ap.add_argument("--yaw-grids", default="128,64", help="grids for the turned rigs")
+    ap.add_argument("--rigs", default="4@45,6@0,6@30,8@0,8@22.5",
+                    help="the clips again, clean, on other rigs: CAMERAS@YAW, the yaw in degrees "
+                         "(`hullcap studio --cameras N --rig-yaw YAW`); '' = none")
+    ap.add_argument("--rig-grids", default="128", help="grids for the other rigs")
     a = ap.parse_args()
     clips = a.only.split(",") if a.only else CLIPS
     grids = [int(g) for g in a.grids.split(",")]
@@ -83,20 +83,22 @@ def main():
     rows = measure(a, clips, grids, noises, frames)
     ho_grids = [int(g) for g in a.held_out_grids.split(",") if g]
     ho_rows = measure(a, held_out(a.clips), ho_grids, noises, frames) if ho_grids and not a.only else []
-    yaw_grids = [int(g) for g in a.yaw_grids.split(",") if g]
-    yaw_rows = []
-    for yaw in (float(y) for y in a.rig_yaws.split(",") if y):
-        yaw_rows += measure(a, clips, yaw_grids, [0.0], frames, yaw)
-    write(a, rows, grids, noises, ho_rows, ho_grids, yaw_rows, yaw_grids)
+    rig_grids = [int(g) for g in a.rig_grids.split(",") if g]
+    rig_rows = []
+    for spec in (r for r in a.rigs.split(",") if r):
+        cams, _, yaw = spec.partition("@")
+        rig_rows += measure(a, clips, rig_grids, [0.0], frames, float(yaw or 0), int(cams))
+    write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows, rig_grids)
     print(f"wrote {a.out}")
 
 
-def take_name(clip, noise, yaw=0.0):
+def take_name(clip, noise, yaw=0.0, cameras=4):
     """The take folder's name in WORK (shared with accuracy_diag.py)."""
-    return f"{clip.replace('/', '_')}_n{noise:g}" + (f"_yaw{yaw:g}" if yaw else "")
+    return (f"{clip.replace('/', '_')}_n{noise:g}" + (f"_yaw{yaw:g}" if yaw else "") +
+            (f"_c{cameras}" if cameras != 4 else ""))
 
 
-def measure(a, clips, grids, noises, frames, yaw=0.0):
+def measure(a, clips, grids, noises, frames, yaw=0.0, cameras=4):
     rows = []
     for clip in clips:
         bvh = os.path.join(a.clips, clip)
@@ -104,11 +106,10 @@ def measure(a, clips, grids, noises, frames, yaw=0.0):
             sys.stderr.write(f"skip {clip}: {bvh} not found\n")
             continue
         for noise in noises:
-            take = os.path.join(a.work, take_name(clip, noise, yaw))
+            take = os.path.join(a.work, take_name(clip, noise, yaw, cameras))
             if not os.path.exists(os.path.join(take, "take.json")):
                 studio = [a.hullcap, "studio", "--out", take, "--motion", bvh, "--noise", str(noise)]
-                if yaw:
-                    studio += ["--rig-yaw", f"{yaw:g}"]
+                studio += ["--cameras", str(cameras)] + (["--rig-yaw", f"{yaw:g}"] if yaw else [])
                 # A clip shorter than --seconds is rendered whole (studio's default).
                 if run(studio + ["--frames", str(frames)], quiet=True) is None and run(studio) is None:
                     continue
@@ -127,8 +128,9 @@ def measure(a, clips, grids, noises, frames, yaw=0.0):
                 with open(os.path.join(out, "summary.json")) as f:
                     summ = json.load(f)
                 rows.append({"clip": clip, "noise": noise, "grid": grid, "eval": ev,
-                             "fps": summ["fps"], "wall": time.time() - t0, "yaw": yaw})
-                print(f"{clip} noise={noise:g} grid={grid} yaw={yaw:g}: mpjpe={ev['mpjpe_mm']:.1f} mm "
+                             "fps": summ["fps"], "wall": time.time() - t0, "yaw": yaw,
+                             "cameras": cameras})
+                print(f"{clip} noise={noise:g} grid={grid} cameras={cameras} yaw={yaw:g}: mpjpe={ev['mpjpe_mm']:.1f} mm "
                       f"pck100={ev['pck100']:.3f} lost={ev['lost_frames']} fps={summ['fps']:.1f}",
                       flush=True)
     return rows
@@ -151,39 +153,61 @@ def summary_table(f, rows, grids, noises):
                     f"{100*pck:.1f}% | {ll:.2f} |\n")
 
 
-def write_yaw(f, rows, yaw_rows, yaw_grids):
-    for yaw in sorted({r["yaw"] for r in yaw_rows}):
-        sel = [r for r in yaw_rows if r["yaw"] == yaw]
-        f.write(f"\n## The rig turned {yaw:g} degrees\n\n"
-                f"The clips above, clean, rendered with `hullcap studio --rig-yaw {yaw:g}`: the "
-                "same four cameras turned about the vertical, so that a performer who faced "
-                "one camera faces between two. The clips' performers mostly face along the "
-                "world's x axis, i.e. towards a camera of the unturned rig; a user's performer "
-                "faces anywhere. The unturned rig's figures for the same clips (first table) are "
-                "summarised after this one's, and compared per joint.\n\n")
-        f.write("| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s |\n")
-        f.write("|---|---|---|---|---|---|---|---|\n")
-        for r in sel:
-            f.write(clip_row(r, fps=False))
-        f.write(f"\nTurned {yaw:g} degrees:\n")
-        summary_table(f, sel, yaw_grids, [0.0])
-        f.write("\nUnturned:\n")
-        summary_table(f, rows, yaw_grids, [0.0])
-        for grid in yaw_grids:
-            turned = [r for r in sel if r["grid"] == grid and has_estimate(r["eval"])]
-            plain = [r for r in rows if r["grid"] == grid and r["noise"] == 0 and
-                     has_estimate(r["eval"])]
-            if not turned or not plain:
+def write_rigs(f, rows, rig_rows, rig_grids):
+    rigs = sorted({(r["cameras"], r["yaw"]) for r in rig_rows})
+    f.write("\n## Other rigs: more cameras, and the performer facing between two\n\n"
+            "The clips above, clean, rendered on other rigs (`hullcap studio --cameras N "
+            "--rig-yaw YAW`: the ring of N cameras turned YAW degrees about the vertical). "
+            "The clips' performers mostly face along the world's x axis, i.e. towards cam0 of "
+            "an unturned rig; turned by half the cameras' spacing, the rig has the performer "
+            "facing between two cameras, where the hull is worst (the gaps between the legs "
+            "and between the arms and the torso are seen by no camera). A user's performer "
+            "faces anywhere. The tracker's constants were tuned on the 4-camera unturned rig.\n\n")
+    f.write("| cameras | rig turned | grid | clips | MPJPE mm (clips with estimates) | PCK@100 | "
+            "longest loss s |\n|---|---|---|---|---|---|---|\n")
+    for grid in rig_grids:
+        for cams, yaw in [(4, 0.0)] + rigs:
+            src = rows if (cams, yaw) == (4, 0.0) else rig_rows
+            sel = [r for r in src if r["grid"] == grid and r["noise"] == 0 and
+                   r.get("cameras", 4) == cams and r.get("yaw", 0.0) == yaw]
+            est = [r for r in sel if has_estimate(r["eval"])]
+            if not est:
                 continue
-            f.write(f"\nPer joint, grid {grid}, clean (MPJPE mm, mean over clips):\n\n"
-                    f"| joint | unturned | turned {yaw:g} |\n|---|---|---|\n")
-            for j in JOINTS:
-                u = sum(r["eval"]["joints"][j]["mpjpe_mm"] for r in plain) / len(plain)
-                t = sum(r["eval"]["joints"][j]["mpjpe_mm"] for r in turned) / len(turned)
-                f.write(f"| {j} | {u:.0f} | {t:.0f} |\n")
+            mp = sum(r["eval"]["mpjpe_mm"] for r in est) / len(est)
+            pck = sum(r["eval"]["pck100"] for r in sel) / len(sel)
+            ll = max(r["eval"]["longest_lost_s"] for r in sel)
+            f.write(f"| {cams} | {yaw:g}° | {grid} | {len(est)} of {len(sel)} | **{mp:.1f}** | "
+                    f"{100*pck:.1f}% | {ll:.2f} |\n")
+    for grid in rig_grids:
+        cols = [(4, 0.0)] + rigs
+        sels = []
+        for cams, yaw in cols:
+            src = rows if (cams, yaw) == (4, 0.0) else rig_rows
+            sels.append([r for r in src if r["grid"] == grid and r["noise"] == 0 and
+                         r.get("cameras", 4) == cams and r.get("yaw", 0.0) == yaw and
+                         has_estimate(r["eval"])])
+        if not all(sels):
+            continue
+        f.write(f"\nPer joint, grid {grid}, clean (MPJPE mm, mean over clips; cameras @ turn):\n\n"
+                "| joint | " + " | ".join(f"{c} @ {y:g}°" for c, y in cols) + " |\n"
+                "|---|" + "---|" * len(cols) + "\n")
+        for j in JOINTS:
+            f.write(f"| {j} | " + " | ".join(
+                f"{sum(r['eval']['joints'][j]['mpjpe_mm'] for r in sel) / len(sel):.0f}"
+                for sel in sels) + " |\n")
+        f.write("\nPer clip, grid {}, clean (MPJPE mm / PCK@100):\n\n".format(grid) +
+                "| clip | " + " | ".join(f"{c} @ {y:g}°" for c, y in cols) + " |\n"
+                "|---|" + "---|" * len(cols) + "\n")
+        for clip in [r["clip"] for r in sels[0]]:
+            cells = []
+            for sel in sels:
+                m = [r for r in sel if r["clip"] == clip]
+                cells.append(f"{m[0]['eval']['mpjpe_mm']:.1f} / {100*m[0]['eval']['pck100']:.0f}%"
+                             if m else "–")
+            f.write(f"| {clip} | " + " | ".join(cells) + " |\n")
 
 
-def write(a, rows, grids, noises, ho_rows, ho_grids, yaw_rows=(), yaw_grids=()):
+def write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows=(), rig_grids=()):
     with open(a.out, "w") as f:
         f.write("# Accuracy against the studio's truth\n\n")
         f.write(f"Generated by `tools/accuracy_report.py` ({time.strftime('%Y-%m-%d')}): each clip "
@@ -212,8 +236,8 @@ def write(a, rows, grids, noises, ho_rows, ho_grids, yaw_rows=(), yaw_grids=()):
                 mean = sum(r["eval"]["mpjpe_mm"] for r in sel) / len(sel)
                 f.write(f"| **all** | " + " | ".join(f"{r['eval']['mpjpe_mm']:.0f}" for r in sel) +
                         f" | **{mean:.1f}** |\n")
-        if yaw_rows:
-            write_yaw(f, rows, yaw_rows, yaw_grids)
+        if rig_rows:
+            write_rigs(f, rows, rig_rows, rig_grids)
         if not ho_rows:
             return
         f.write("\n## Held-out clips\n\n"
