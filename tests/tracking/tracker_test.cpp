@@ -1249,7 +1249,7 @@ TEST(Tracker, InitialisesOnForearmsJoinedByAHeldBarWhenTheHandsAreApart) {
   const PoseResult w = waits.update(f.input(g, 0));
   EXPECT_EQ(w.state, TrackState::kInit);
   EXPECT_NE(std::string(w.reason).find("forearms not distinct"), std::string::npos) << w.reason;
-  Tracker tracker;  // init_collide_apart_ratio 0.15
+  Tracker tracker;  // init_collide_apart_ratio 0.12
   const PoseResult r = tracker.update(f.input(g, 0));
   ASSERT_EQ(r.state, TrackState::kTracking) << r.reason;
   EXPECT_EQ(r.hands, HandsCase::kTwoColliding);
