@@ -42,9 +42,11 @@ def clip_row(r, fps=True):
     """One row of a per-clip table."""
     e = r["eval"]
     mp = f"{e['mpjpe_mm']:.1f}" if has_estimate(e) else "no estimate"
+    h = e.get("heading_deg", {})
+    hd = f"{h['median']:.0f} / {h['p90']:.0f}" if h.get("frames") else "–"
     row = (f"| {r['clip']} | {r['noise']:g} | {r['grid']} | {mp} | "
            f"{100*e['pck50']:.1f}% | {100*e['pck100']:.1f}% | {e['lost_frames']}/{e['frames']} | "
-           f"{e['longest_lost_s']:.2f} |")
+           f"{e['longest_lost_s']:.2f} | {hd} |")
     return row + (f" {r['fps']:.1f} |\n" if fps else "\n")
 
 
@@ -164,7 +166,8 @@ def write_rigs(f, rows, rig_rows, rig_grids):
             "and between the arms and the torso are seen by no camera). A user's performer "
             "faces anywhere. The tracker's constants were tuned on the 4-camera unturned rig.\n\n")
     f.write("| cameras | rig turned | grid | clips | MPJPE mm (clips with estimates) | PCK@100 | "
-            "longest loss s |\n|---|---|---|---|---|---|---|\n")
+            "longest loss s | heading ° (mean of the clips' medians) |\n"
+            "|---|---|---|---|---|---|---|---|\n")
     for grid in rig_grids:
         for cams, yaw in [(4, 0.0)] + rigs:
             src = rows if (cams, yaw) == (4, 0.0) else rig_rows
@@ -176,8 +179,11 @@ def write_rigs(f, rows, rig_rows, rig_grids):
             mp = sum(r["eval"]["mpjpe_mm"] for r in est) / len(est)
             pck = sum(r["eval"]["pck100"] for r in sel) / len(sel)
             ll = max(r["eval"]["longest_lost_s"] for r in sel)
+            hs = [r["eval"]["heading_deg"]["median"] for r in est
+                  if r["eval"].get("heading_deg", {}).get("frames")]
+            hd = f"{sum(hs) / len(hs):.1f}" if hs else "–"
             f.write(f"| {cams} | {yaw:g}° | {grid} | {len(est)} of {len(sel)} | **{mp:.1f}** | "
-                    f"{100*pck:.1f}% | {ll:.2f} |\n")
+                    f"{100*pck:.1f}% | {ll:.2f} | {hd} |\n")
     for grid in rig_grids:
         cols = [(4, 0.0)] + rigs
         sels = []
@@ -217,8 +223,11 @@ def write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows=(), rig_grids=()):
                 "estimate is a miss); lost = frames whose state is not `tracking`. Where the "
                 "paper's heuristics fail on these clips and what was changed: "
                 "[actors/tracking/README.md](../actors/tracking/README.md) (\"Third round\" to \"Thirteenth round\").\n\n")
-        f.write("## Per clip\n\n| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s | fps |\n")
-        f.write("|---|---|---|---|---|---|---|---|---|\n")
+        f.write("## Per clip\n\nheading °: the body's heading error on the floor, median / p90 over the "
+                "frames (`hullcap eval`).\n\n"
+                "| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s | "
+                "heading ° | fps |\n")
+        f.write("|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
             f.write(clip_row(r))
         for grid in grids:
@@ -247,8 +256,9 @@ def write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows=(), rig_grids=()):
                 "led to its changes. A clip without any estimate (the person never in the "
                 "initialisation pose inside the volume) has no MPJPE and is left out of that "
                 "mean; it counts in the PCK mean as 0.\n\n")
-        f.write("| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s |\n")
-        f.write("|---|---|---|---|---|---|---|---|\n")
+        f.write("| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s | "
+                "heading ° |\n")
+        f.write("|---|---|---|---|---|---|---|---|---|\n")
         for r in ho_rows:
             f.write(clip_row(r, fps=False))
         summary_table(f, ho_rows, ho_grids, noises)

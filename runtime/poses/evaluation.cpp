@@ -3,8 +3,32 @@
 #include "runtime/core/error.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace hullcap {
+
+namespace {
+
+// The horizontal left-right direction of a skeleton (not normalised).
+Eigen::Vector2d left_right(const Joints15& j) {
+  const auto at = [&](Joint k) -> const Eigen::Vector3d& {
+    return j[static_cast<std::size_t>(idx(k))];
+  };
+  const Eigen::Vector3d v =
+      (at(Joint::kShoulderL) - at(Joint::kShoulderR)) + (at(Joint::kHipL) - at(Joint::kHipR));
+  return {v.x(), v.y()};
+}
+
+// The q-quantile of v (nearest rank); v is reordered.
+double quantile(std::vector<double>& v, double q) {
+  if (v.empty()) return 0;
+  const auto k =
+      static_cast<std::size_t>(std::min(v.size() - 1, static_cast<std::size_t>(q * v.size())));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+}  // namespace
 
 void EvalOptions::check() const {
   if (skip_frames < 0) throw Error("eval: skip_frames must be >= 0");
@@ -24,6 +48,7 @@ EvalReport evaluate(const std::vector<TruthRecord>& truth, const std::vector<Pos
   double total = 0;
   int total_n = 0, total50 = 0, total100 = 0;
   bool seen_tracking = false;
+  std::vector<double> heading;
   double dt = 0;
   if (truth.size() >= 2) dt = truth[1].t - truth[0].t;
   for (std::size_t f = 0; f < truth.size(); ++f) {
@@ -62,7 +87,18 @@ EvalReport evaluate(const std::vector<TruthRecord>& truth, const std::vector<Pos
       if (e <= 50.0) ++total50;
       if (e <= 100.0) ++total100;
     }
+    if (po.has_joints) {
+      const Eigen::Vector2d a = left_right(tr.joints);
+      const Eigen::Vector2d b = left_right(po.joints);
+      if (a.norm() >= 0.05 && b.norm() >= 0.05) {
+        const double c = std::clamp(a.dot(b) / (a.norm() * b.norm()), -1.0, 1.0);
+        heading.push_back(std::acos(c) * 180.0 / M_PI);
+      }
+    }
   }
+  rep.heading_frames = static_cast<int>(heading.size());
+  rep.heading_median_deg = quantile(heading, 0.5);
+  rep.heading_p90_deg = quantile(heading, 0.9);
   for (int j = 0; j < kNumJoints; ++j) {
     const auto ju = static_cast<std::size_t>(j);
     JointScore& s = rep.joints[ju];
@@ -89,6 +125,8 @@ std::string format_table(const EvalReport& r) {
   }
   out += fmt::format("{:<12} {:>10.1f} {:>7.1f}% {:>7.1f}% {:>8} {:>10.2f}\n", "all", r.mpjpe_mm,
                      100 * r.pck50, 100 * r.pck100, r.lost_frames, r.longest_lost_s);
+  out += fmt::format("heading error: median {:.1f} deg, p90 {:.1f} deg ({} frames)\n",
+                     r.heading_median_deg, r.heading_p90_deg, r.heading_frames);
   return out;
 }
 

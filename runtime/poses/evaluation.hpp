@@ -28,6 +28,13 @@ struct EvalReport {
   double pck100 = 0;
   double longest_lost_s = 0;    // worst joint
   double first_tracking_s = 0;  // time of the first "tracking" frame
+  // The body's heading on the floor: the angle between the truth's and the
+  // estimate's left-right directions (shoulder_l - shoulder_r plus hip_l -
+  // hip_r, horizontal), degrees, over the evaluated frames with an estimate
+  // where both are at least 5 cm long (not lying down).
+  int heading_frames = 0;
+  double heading_median_deg = 0;
+  double heading_p90_deg = 0;
 };
 
 struct EvalOptions {

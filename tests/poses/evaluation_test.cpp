@@ -3,6 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
+#include <cmath>
+
 namespace hullcap {
 namespace {
 
@@ -49,6 +53,37 @@ TEST(Evaluate, ConstantOffsetGivesThatError) {
   EXPECT_DOUBLE_EQ(r.pck50, 0.0);
   EXPECT_DOUBLE_EQ(r.pck100, 1.0);
   EXPECT_NEAR(r.joints[5].mpjpe_mm, 70.0, 1e-9);
+}
+
+TEST(Evaluate, HeadingErrorIsTheTurnBetweenTheLeftRightLines) {
+  // A body facing +x (its left on +y); the estimate turned 30 degrees about
+  // the vertical on every frame but one, which is turned 90 degrees.
+  auto truth = make_truth(10);
+  for (auto& t : truth) {
+    t.joints[idx(Joint::kShoulderL)] = {0, 0.2, 1.4};
+    t.joints[idx(Joint::kShoulderR)] = {0, -0.2, 1.4};
+    t.joints[idx(Joint::kHipL)] = {0, 0.1, 0.9};
+    t.joints[idx(Joint::kHipR)] = {0, -0.1, 0.9};
+  }
+  auto poses = poses_from(truth, 0.0);
+  for (std::size_t f = 0; f < poses.size(); ++f) {
+    const double a = (f == 3 ? 90.0 : 30.0) * M_PI / 180.0;
+    const Eigen::Matrix3d rz = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    for (auto& q : poses[f].joints) q = rz * q;
+  }
+  const EvalReport r = evaluate(truth, poses, {});
+  EXPECT_EQ(r.heading_frames, 10);
+  EXPECT_NEAR(r.heading_median_deg, 30.0, 1e-6);
+  EXPECT_NEAR(r.heading_p90_deg, 90.0, 1e-6);
+  EXPECT_NE(format_table(r).find("heading error: median 30.0 deg"), std::string::npos);
+  // A body lying with its left-right line vertical has no heading.
+  for (auto& t : truth) {
+    for (Joint k : {Joint::kShoulderL, Joint::kShoulderR, Joint::kHipL, Joint::kHipR}) {
+      t.joints[idx(k)] = {0, 0, t.joints[idx(k)].y()};
+    }
+  }
+  EXPECT_EQ(evaluate(truth, poses, {}).heading_frames, 0);
+  EXPECT_DOUBLE_EQ(evaluate(truth, poses_from(truth, 0.0), {}).heading_median_deg, 0.0);
 }
 
 TEST(Evaluate, LostFramesAndLongestLoss) {

@@ -28,6 +28,8 @@ nlohmann::json to_json(const EvalReport& r) {
   j["pck100"] = r.pck100;
   j["longest_lost_s"] = r.longest_lost_s;
   j["first_tracking_s"] = r.first_tracking_s;
+  j["heading_deg"] = {
+      {"median", r.heading_median_deg}, {"p90", r.heading_p90_deg}, {"frames", r.heading_frames}};
   nlohmann::ordered_json per = nlohmann::ordered_json::object();
   for (int i = 0; i < kNumJoints; ++i) {
     const JointScore& s = r.joints[static_cast<std::size_t>(i)];
