@@ -24,9 +24,9 @@ skipped, as `hullcap eval` does. Takes are rendered on first use into WORK
 """
 import argparse
 import json
-import re
 import math
 import os
+import re
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -54,8 +54,9 @@ def render(hullcap, clips_dir, work, clip, noise, seconds, yaw=0.0, cameras=4):
 
 
 def cmd_run(a):
-    out_root = os.path.join(a.work, "diag", a.tag + "_g" + str(a.grid) + "_" +
-                            take_name("", a.noise, a.rig_yaw, a.cameras)[1:])
+    # TAG_g<grid>_n<noise>[_yaw<deg>][_c<n>]: take_name of no clip starts with "_".
+    out_root = os.path.join(a.work, "diag",
+                            f"{a.tag}_g{a.grid}" + take_name("", a.noise, a.rig_yaw, a.cameras))
 
     def one(clip):
         take = render(a.hullcap, a.clips, a.work, clip, a.noise, a.seconds, a.rig_yaw,

@@ -138,21 +138,34 @@ def measure(a, clips, grids, noises, frames, yaw=0.0, cameras=4):
     return rows
 
 
+def summary_cells(sel):
+    """'clips | MPJPE | PCK@100 | longest loss' cells of a set of rows, and the rows with
+    estimates; None when none has one. MPJPE over the clips with estimates, PCK over all."""
+    est = [r for r in sel if has_estimate(r["eval"])]
+    if not est:
+        return None
+    mp = sum(r["eval"]["mpjpe_mm"] for r in est) / len(est)
+    pck = sum(r["eval"]["pck100"] for r in sel) / len(sel)
+    ll = max(r["eval"]["longest_lost_s"] for r in sel)
+    return f"{len(est)} of {len(sel)} | **{mp:.1f}** | {100*pck:.1f}% | {ll:.2f}", est
+
+
 def summary_table(f, rows, grids, noises):
     """Mean MPJPE (clips with estimates), mean PCK@100 and the longest loss per grid and noise."""
     f.write("\n| grid | noise | clips | MPJPE mm (clips with estimates) | PCK@100 | longest loss s |\n")
     f.write("|---|---|---|---|---|---|\n")
     for grid in grids:
         for noise in noises:
-            sel = [r for r in rows if r["grid"] == grid and r["noise"] == noise]
-            est = [r for r in sel if has_estimate(r["eval"])]
-            if not est:
-                continue
-            mp = sum(r["eval"]["mpjpe_mm"] for r in est) / len(est)
-            pck = sum(r["eval"]["pck100"] for r in sel) / len(sel)
-            ll = max(r["eval"]["longest_lost_s"] for r in sel)
-            f.write(f"| {grid} | {noise:g} | {len(est)} of {len(sel)} | **{mp:.1f}** | "
-                    f"{100*pck:.1f}% | {ll:.2f} |\n")
+            cells = summary_cells([r for r in rows if r["grid"] == grid and r["noise"] == noise])
+            if cells:
+                f.write(f"| {grid} | {noise:g} | {cells[0]} |\n")
+
+
+def rig_selection(rows, rig_rows, grid, cams, yaw):
+    """The clean rows of one rig at one grid (the 4-camera unturned rig's from the main rows)."""
+    src = rows if (cams, yaw) == (4, 0.0) else rig_rows
+    return [r for r in src if r["grid"] == grid and r["noise"] == 0 and
+            r.get("cameras", 4) == cams and r.get("yaw", 0.0) == yaw]
 
 
 def write_rigs(f, rows, rig_rows, rig_grids):
@@ -168,30 +181,19 @@ def write_rigs(f, rows, rig_rows, rig_grids):
     f.write("| cameras | rig turned | grid | clips | MPJPE mm (clips with estimates) | PCK@100 | "
             "longest loss s | heading ° (mean of the clips' medians) |\n"
             "|---|---|---|---|---|---|---|---|\n")
+    cols = [(4, 0.0)] + rigs
     for grid in rig_grids:
-        for cams, yaw in [(4, 0.0)] + rigs:
-            src = rows if (cams, yaw) == (4, 0.0) else rig_rows
-            sel = [r for r in src if r["grid"] == grid and r["noise"] == 0 and
-                   r.get("cameras", 4) == cams and r.get("yaw", 0.0) == yaw]
-            est = [r for r in sel if has_estimate(r["eval"])]
-            if not est:
+        for cams, yaw in cols:
+            cells = summary_cells(rig_selection(rows, rig_rows, grid, cams, yaw))
+            if not cells:
                 continue
-            mp = sum(r["eval"]["mpjpe_mm"] for r in est) / len(est)
-            pck = sum(r["eval"]["pck100"] for r in sel) / len(sel)
-            ll = max(r["eval"]["longest_lost_s"] for r in sel)
-            hs = [r["eval"]["heading_deg"]["median"] for r in est
+            hs = [r["eval"]["heading_deg"]["median"] for r in cells[1]
                   if r["eval"].get("heading_deg", {}).get("frames")]
             hd = f"{sum(hs) / len(hs):.1f}" if hs else "–"
-            f.write(f"| {cams} | {yaw:g}° | {grid} | {len(est)} of {len(sel)} | **{mp:.1f}** | "
-                    f"{100*pck:.1f}% | {ll:.2f} | {hd} |\n")
+            f.write(f"| {cams} | {yaw:g}° | {grid} | {cells[0]} | {hd} |\n")
     for grid in rig_grids:
-        cols = [(4, 0.0)] + rigs
-        sels = []
-        for cams, yaw in cols:
-            src = rows if (cams, yaw) == (4, 0.0) else rig_rows
-            sels.append([r for r in src if r["grid"] == grid and r["noise"] == 0 and
-                         r.get("cameras", 4) == cams and r.get("yaw", 0.0) == yaw and
-                         has_estimate(r["eval"])])
+        sels = [[r for r in rig_selection(rows, rig_rows, grid, cams, yaw)
+                 if has_estimate(r["eval"])] for cams, yaw in cols]
         if not all(sels):
             continue
         f.write(f"\nPer joint, grid {grid}, clean (MPJPE mm, mean over clips; cameras @ turn):\n\n"
