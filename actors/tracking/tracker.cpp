@@ -97,6 +97,19 @@ void TrackerOptions::check() const {
           "must be in [0, 360]");
   require(elbow_outward_weight >= 0, "elbow_outward_weight", "must be >= 0");
   require(elbow_outward_score >= 0, "elbow_outward_score", "must be >= 0 (samples per radius)");
+  require(torso_section_ratio > 0.2 && torso_section_ratio < 1, "torso_section_ratio",
+          "must be in (0.2, 1) (depth / width)");
+  require(width_slab_top_ratio >= 0 && width_slab_bottom_ratio > width_slab_top_ratio &&
+              width_slab_bottom_ratio < 1,
+          "width_slab_bottom_ratio",
+          "must exceed width_slab_top_ratio >= 0 and be < 1 (of L_stat)");
+  require(width_min_off >= 0 && width_min_off < 0.785, "width_min_off", "must be in [0, pi/4) rad");
+  require(width_max_turn >= 0 && width_max_turn <= 1.571, "width_max_turn",
+          "must be in [0, pi/2] rad (0 = any turn)");
+  require(width_mirror_margin >= 0 && width_mirror_margin <= 1.571, "width_mirror_margin",
+          "must be in [0, pi/2] rad");
+  require(width_near_best >= 0 && width_near_best <= 1, "width_near_best",
+          "must be in [0, 1] (of the residual's range)");
   require(elbow_guess_weight >= 0, "elbow_guess_weight",
           "must be >= 0 (samples per circle radius)");
   require(collide_continuity_margin >= 0, "collide_continuity_margin", "must be >= 0 m");
@@ -441,6 +454,7 @@ bool Tracker::load(const TrackerInput& in, PoseResult& out) {
   }
   voxel_centres(grid_, ids_, pts_);
   active_.assign(ids_.size(), 1);
+  cameras_.assign(in.cameras.begin(), in.cameras.end());
   skin_ids_.assign(in.skin.begin(), in.skin.end());
   voxel_centres(grid_, skin_ids_, skin_pts_);
   {
@@ -807,6 +821,7 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
   cur_.p = b + d * body_.torso_length;
   J(cur_.j, Joint::kPelvis) = b + d * body_.pelvis_drop;
   cur_.b2f = orthogonal_unit(cur_.b2f, d, prev_.b2f);
+  bool spread_axis = false;
   if (options_.torso_depth_axis) {
     // A torso is wider than deep: the least-spread direction of the torso
     // voxels across the torso axis is back-to-front, steadier than the face
@@ -823,9 +838,21 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
     const double depth = es.eigenvalues()[1];
     const double width = es.eigenvalues()[2];
     if (width > options_.torso_anisotropy * depth) {
+      spread_axis = true;
       Vec3 n = orthogonal_unit(es.eigenvectors().col(1), d, cur_.b2f);
       if (n.dot(cur_.b2f) < 0) n = -n;
       cur_.b2f = n;
+    }
+  }
+  if (options_.torso_width_heading && !cameras_.empty() &&
+      (!spread_axis || !options_.width_weak_only)) {
+    Vec3 l2r;
+    const Vec3 ref = init ? cur_.b2f : orthogonal_unit(prev_.b2f, d, cur_.b2f);
+    if (width_heading(d, d.cross(ref), &l2r)) {
+      Vec3 n = unit_or(l2r.cross(d), cur_.b2f);
+      if (n.dot(cur_.b2f) < 0) n = -n;
+      cur_.b2f = n;
+      out.width_heading = true;
     }
   }
   cur_.facing_held = 0;
@@ -859,6 +886,144 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
   if (out.facing_fix != 2) cur_.b2f_fit = cur_.b2f;
   cur_.l2r = unit_or(d.cross(cur_.b2f), prev_.l2r);
   deactivate(set_b_);
+  return true;
+}
+
+void section_axes(std::span<const double> psi, std::span<const double> widths, double depth_ratio,
+                  double near_best, std::vector<double>& out) {
+  // w^2 / 4 = C (1 + k cos 2 (psi - theta)) with k = (1 - r^2) / (1 + r^2):
+  // C by least squares for each theta over half a turn in 1-degree steps,
+  // then the local minima of the residual within near_best of its range
+  // above the best, each refined by a parabola through its neighbours.
+  out.clear();
+  const std::size_t m = std::min(psi.size(), widths.size());
+  if (m < 2) return;
+  const double kk = (1 - depth_ratio * depth_ratio) / (1 + depth_ratio * depth_ratio);
+  constexpr int kSteps = 180;
+  constexpr double kPi = 3.14159265358979;
+  std::array<double, kSteps> res{};
+  for (int t = 0; t < kSteps; ++t) {
+    const double th = kPi * t / kSteps;
+    double ym = 0, mm = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const double mi = 1 + kk * std::cos(2 * (psi[i] - th));
+      ym += 0.25 * widths[i] * widths[i] * mi;
+      mm += mi * mi;
+    }
+    const double c0 = ym / mm;
+    double r = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const double e = 0.25 * widths[i] * widths[i] - c0 * (1 + kk * std::cos(2 * (psi[i] - th)));
+      r += e * e;
+    }
+    res[static_cast<std::size_t>(t)] = r;
+  }
+  const auto [lo, hi] = std::minmax_element(res.begin(), res.end());
+  const double rmin = *lo;
+  const double rmax = *hi;
+  // A residual flat in theta (a round section seen from evenly spread
+  // directions) places no axis.
+  if (rmax - rmin <= 1e-9 * rmax) return;
+  for (int t = 0; t < kSteps; ++t) {
+    const double r = res[static_cast<std::size_t>(t)];
+    const double rp = res[static_cast<std::size_t>((t + kSteps - 1) % kSteps)];
+    const double rn = res[static_cast<std::size_t>((t + 1) % kSteps)];
+    if (r > rp || r > rn || r > rmin + near_best * (rmax - rmin)) continue;
+    const double den = rp - 2 * r + rn;
+    const double off = den > 0 ? 0.5 * (rp - rn) / den : 0;
+    out.push_back(kPi * (t + std::clamp(off, -0.5, 0.5)) / kSteps);
+  }
+}
+
+bool Tracker::width_heading(const Vec3& d, const Vec3& ref, Vec3* l2r) {
+  // The chest slab of the hull (head removed), all of it: the silhouettes
+  // bound the hull's section across each camera's line of sight.
+  const double h = body_.stature;
+  const double top = options_.width_slab_top_ratio * h;
+  const double bottom = options_.width_slab_bottom_ratio * h;
+  Vec3 s = Vec3::Zero();
+  int n = 0;
+  for (std::size_t k = 0; k < pts_.size(); ++k) {
+    if (active_[k] == 0) continue;
+    const Vec3 q = pts_[k].cast<double>() - cur_.b;
+    const double along = q.dot(d);
+    if (along < top || along > bottom) continue;
+    s += q;
+    ++n;
+  }
+  if (n < options_.min_component) return false;
+  const Vec3 cog = cur_.b + s / n;
+  const Vec3 e1 = orthogonal_unit(Vec3::UnitX(), d, Vec3::UnitY());
+  const Vec3 e2 = d.cross(e1);
+  // Per camera: the direction across its line of sight, and the slab's
+  // extent along it (the silhouette's width there).
+  constexpr std::size_t kMax = 16;
+  std::array<double, kMax> psi{}, lo{}, hi{};
+  std::size_t m = 0;
+  for (const Vec3& c : cameras_) {
+    if (m == kMax) break;
+    Vec3 v = c - cog;
+    v -= v.dot(d) * d;
+    if (v.norm() < 1e-6) continue;
+    const Vec3 across = d.cross(v).normalized();
+    psi[m] = std::atan2(across.dot(e2), across.dot(e1));
+    lo[m] = std::numeric_limits<double>::max();
+    hi[m] = -std::numeric_limits<double>::max();
+    ++m;
+  }
+  if (m < 2) return false;
+  std::array<Vec3, kMax> across{};
+  for (std::size_t i = 0; i < m; ++i) across[i] = std::cos(psi[i]) * e1 + std::sin(psi[i]) * e2;
+  for (std::size_t k = 0; k < pts_.size(); ++k) {
+    if (active_[k] == 0) continue;
+    const Vec3 q = pts_[k].cast<double>() - cog;
+    const double along = (q + cog - cur_.b).dot(d);
+    if (along < top || along > bottom) continue;
+    for (std::size_t i = 0; i < m; ++i) {
+      const double x = q.dot(across[i]);
+      lo[i] = std::min(lo[i], x);
+      hi[i] = std::max(hi[i], x);
+    }
+  }
+  const double edge = grid_.voxel_size().mean();
+  std::array<double, kMax> w{};
+  for (std::size_t i = 0; i < m; ++i) w[i] = hi[i] - lo[i] + edge;
+  section_axes(std::span<const double>(psi.data(), m), std::span<const double>(w.data(), m),
+               options_.torso_section_ratio, options_.width_near_best, axes_);
+  // Of the candidates (two view directions leave a mirror pair), the one
+  // whose axis is nearest the reference's.
+  const Vec3 rf = unit_or(ref - ref.dot(d) * d, e1);
+  double best_cos = -1;
+  double second_cos = -1;
+  double best_th = 0;
+  for (const double th : axes_) {
+    const Vec3 u = std::cos(th) * e1 + std::sin(th) * e2;
+    const double c = std::abs(u.dot(rf));
+    if (c > best_cos) {
+      second_cos = best_cos;
+      best_cos = c;
+      best_th = th;
+    } else if (c > second_cos) {
+      second_cos = c;
+    }
+  }
+  if (best_cos < 0) return false;
+  if (options_.width_max_turn > 0 && best_cos < std::cos(options_.width_max_turn)) return false;
+  if (second_cos >= 0 && options_.width_mirror_margin > 0 &&
+      std::acos(std::min(1.0, second_cos)) - std::acos(std::min(1.0, best_cos)) <
+          options_.width_mirror_margin) {
+    return false;
+  }
+  // Near a line of sight (or across one) the widths barely change with
+  // theta: there the hull's own spread is the better estimate.
+  for (std::size_t i = 0; i < m; ++i) {
+    double a = std::fmod(std::abs(best_th - psi[i]), 3.14159265358979 / 2);
+    a = std::min(a, 3.14159265358979 / 2 - a);
+    if (a < options_.width_min_off) return false;
+  }
+  Vec3 u = std::cos(best_th) * e1 + std::sin(best_th) * e2;
+  if (u.dot(rf) < 0) u = -u;
+  *l2r = u;
   return true;
 }
 

@@ -178,6 +178,37 @@ struct TrackerOptions {
   // (ratio of variances); the face direction gives its sign.
   bool torso_depth_axis = true;
   double torso_anisotropy = 1.2;
+  // D_l2r from the chest's widths as the cameras see them (TrackerInput::
+  // cameras; off when none are given). The hull's section across the torso
+  // axis (a slab from width_slab_top_ratio to width_slab_bottom_ratio *
+  // L_stat below B, head removed) spans across each camera's line of sight
+  // what that camera's silhouette does; an elliptic section of depth / width
+  // torso_section_ratio spans w(psi)^2 = C (1 + k cos 2 (psi - theta)) along
+  // direction psi, theta its left-right axis (section_axes). Seen by cameras
+  // 90 degrees apart the hull's section is near a rectangle whatever the
+  // heading, so the voxels' spread snaps D_b2f to the cameras; the widths
+  // do not, but two view directions leave two mirror solutions about them,
+  // and arms held before the chest deepen it. So the fitted axis is taken
+  // only:
+  // - where the spread is weak (its variance ratio under torso_anisotropy;
+  //   width_weak_only; false = always);
+  // - for the candidate nearest the previous frame's axis (the face's at
+  //   initialisation), within width_max_turn (rad; 0 = any turn);
+  // - when the next candidate (the mirror) is farther by at least
+  //   width_mirror_margin (rad);
+  // - at least width_min_off (rad) from every camera's line of sight and
+  //   its perpendicular, where the widths barely change with theta.
+  // Candidates: the residual's local minima within width_near_best of its
+  // range above the best.
+  bool torso_width_heading = true;
+  double torso_section_ratio = 0.7;
+  double width_slab_top_ratio = 0.12;
+  double width_slab_bottom_ratio = 0.25;
+  double width_min_off = 0.17;
+  bool width_weak_only = true;
+  double width_max_turn = 0.35;
+  double width_mirror_margin = 0.17;
+  double width_near_best = 0.3;
   // rad: D_b2f turning more than this between frames is a wrong sign or a
   // bad fit (a body turns at most a few degrees per frame): the turned-back
   // direction is taken if it is within the step, else the previous one.
@@ -294,7 +325,17 @@ struct TrackerInput {
   std::span<const std::uint32_t> visible;  // visible surface voxels, sorted ids
   std::span<const std::uint32_t> skin;     // skin voxels (subset of visible), sorted ids
   int frame = 0;
+  std::span<const Eigen::Vector3d> cameras;  // camera centres, world (torso_width_heading)
 };
+
+// The left-right axis of an elliptic section (depth / width depth_ratio)
+// from its widths along directions psi (rad, in the section's plane): the
+// angles theta in [0, pi) whose model w(psi)^2 / 4 = C (1 + k cos 2 (psi -
+// theta)), k = (1 - r^2) / (1 + r^2), fits the widths best (the local
+// minima of the residual within near_best of its range above the best).
+// Widths along two directions leave two mirror-image solutions about them.
+void section_axes(std::span<const double> psi, std::span<const double> widths, double depth_ratio,
+                  double near_best, std::vector<double>& out);
 
 enum class HandsCase { kNone, kTwoDistinct, kTwoColliding, kJoined, kOne };
 std::string_view to_string(HandsCase c);
@@ -330,14 +371,15 @@ struct PoseResult {
   int head_iterations = 0;
   int torso_iterations = 0;
   int active_voxels = 0;
-  bool legs_split = false;    // the legs came from their two components below the crotch
-  bool legs_reset = false;    // the legs were found again from the feet (leg_reset_ratio)
-  bool feet_planted = false;  // floor components went to planted feet (foot_plant_frames)
-  bool warm_init = false;     // initialised again with the measured body (warm_reinit)
-  bool arm_swap = false;      // the hands' sides were swapped by the arms' hull evidence
-  int facing_fix = 0;         // D_b2f turned too far: 1 = sign turned back, 2 = previous kept,
-                              // 3 = taken (two fits in a row agree: facing_recover)
-  const char* reason = "";    // why the frame is init / lost (static string)
+  bool legs_split = false;     // the legs came from their two components below the crotch
+  bool legs_reset = false;     // the legs were found again from the feet (leg_reset_ratio)
+  bool feet_planted = false;   // floor components went to planted feet (foot_plant_frames)
+  bool warm_init = false;      // initialised again with the measured body (warm_reinit)
+  bool arm_swap = false;       // the hands' sides were swapped by the arms' hull evidence
+  bool width_heading = false;  // D_b2f from the chest's widths (torso_width_heading)
+  int facing_fix = 0;          // D_b2f turned too far: 1 = sign turned back, 2 = previous kept,
+                               // 3 = taken (two fits in a row agree: facing_recover)
+  const char* reason = "";     // why the frame is init / lost (static string)
   Anthropometry body{};
   Eigen::Vector3d back_to_front = Eigen::Vector3d::Zero();  // D_b2f
   Eigen::Vector3d left_to_right = Eigen::Vector3d::Zero();  // D_l2r (towards the subject's right)
@@ -386,6 +428,9 @@ class Tracker {
   bool estimate(bool init, PoseResult& out);
   bool fit_head(bool init, PoseResult& out);
   bool fit_torso(bool init, PoseResult& out);
+  // D_l2r from the chest's widths across the cameras' lines of sight
+  // (torso_width_heading); false when they do not place it.
+  bool width_heading(const Eigen::Vector3d& d, const Eigen::Vector3d& ref, Eigen::Vector3d* l2r);
   Eigen::Vector3d face_direction(const Eigen::Vector3d& face_c, const Eigen::Vector3d& head_c,
                                  const Eigen::Vector3d& axis, const Eigen::Vector3d& ref) const;
   bool fit_hands(bool init, PoseResult& out);
@@ -489,6 +534,8 @@ class Tracker {
   std::vector<std::uint8_t> used_;
   Occupancy limb_occ_;  // hull voxels left after the head and torso fits (elbow search)
   bool have_limb_occ_ = false;
+  std::vector<Eigen::Vector3d> cameras_;  // this frame's camera centres
+  std::vector<double> axes_;              // section_axes' candidates
   std::vector<std::uint32_t> hand_skin_;  // skin positions of the hand candidates
   Components hand_comps_;
   // Scratch: the hands relabelled at an initialisation (init_min_skin_component).

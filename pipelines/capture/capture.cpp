@@ -70,6 +70,7 @@ CaptureChain::CaptureChain(const CaptureOptions& options, const Rig& rig,
                            const std::vector<std::vector<cv::Mat>>& backgrounds)
     : options_(options), rig_(rig), tracker_(options.tracking) {
   options_.check();
+  for (const Camera& c : rig.cameras) camera_centres_.push_back(c.centre());
   if (static_cast<int>(backgrounds.size()) != rig.size()) {
     throw Error(fmt::format("capture: {} cameras in the rig but {} background sets", rig.size(),
                             backgrounds.size()));
@@ -250,6 +251,7 @@ PoseFrame CaptureChain::track(const SetsFrame& in) {
   input.visible = in.sets.visible;
   input.skin = in.sets.skin;
   input.frame = in.frame;
+  input.cameras = camera_centres_;
   PoseFrame out;
   out.t = in.t;
   out.pose = tracker_.update(input);

@@ -162,6 +162,7 @@ class CaptureChain {
 
   CaptureOptions options_;
   Rig rig_;
+  std::vector<Eigen::Vector3d> camera_centres_;  // for the tracker (torso_width_heading)
   InstancePool<MaskSetSegmenter> segmenters_;
   InstancePool<Carver> carvers_;
   InstancePool<Visibility> visibilities_;

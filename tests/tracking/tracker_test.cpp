@@ -21,7 +21,7 @@ constexpr double kPi = std::numbers::pi;
 struct Frame {
   SyntheticSets sets;
   TrackerInput input(const GridSpec& g, int frame) const {
-    return TrackerInput{g, &sets.hull, sets.surface, sets.skin, frame};
+    return TrackerInput{g, &sets.hull, sets.surface, sets.skin, frame, {}};
   }
 };
 
@@ -486,7 +486,7 @@ TEST(Tracker, FlagsAnEmptyVolumeAndRecovers) {
   voxelise_body(pose, g, f.sets);
   EXPECT_EQ(tracker.update(f.input(g, 0)).state, TrackState::kTracking);
   const Occupancy empty(g);
-  const PoseResult lost = tracker.update(TrackerInput{g, &empty, {}, {}, 1});
+  const PoseResult lost = tracker.update(TrackerInput{g, &empty, {}, {}, 1, {}});
   EXPECT_EQ(lost.state, TrackState::kLost);
   EXPECT_TRUE(lost.has_joints);
   for (bool t : lost.tracked) EXPECT_FALSE(t);
@@ -509,7 +509,7 @@ TEST(Tracker, InitialisesAgainWithJoinedHandsOnceTheBodyIsMeasured) {
     voxelise_body(puppet_pose({}), g, f.sets);
     for (int i = 0; i < 35; ++i) rs.push_back(tracker.update(f.input(g, i)));
     const Occupancy empty(g);
-    rs.push_back(tracker.update(TrackerInput{g, &empty, {}, {}, 35}));
+    rs.push_back(tracker.update(TrackerInput{g, &empty, {}, {}, 35, {}}));
     voxelise_body(puppet_pose(hold), g, f.sets);
     for (int i = 36; i < 40; ++i) rs.push_back(tracker.update(f.input(g, i)));
   };
@@ -586,7 +586,7 @@ TEST(Tracker, FlagsAPersonLeavingTheVolumeAndResumes) {
 TEST(Tracker, RejectsABadInputGrid) {
   Tracker tracker;
   const Occupancy hull(GridSpec::default_volume(32));
-  EXPECT_THROW(tracker.update(TrackerInput{GridSpec::default_volume(64), &hull, {}, {}, 0}),
+  EXPECT_THROW(tracker.update(TrackerInput{GridSpec::default_volume(64), &hull, {}, {}, 0, {}}),
                ContractError);
 }
 
@@ -963,7 +963,11 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.reach_slack = 0; },
                    +[](TrackerOptions& x) { x.head_axis_max_step = 0; },
                    +[](TrackerOptions& x) { x.leg_reset_ratio = -1; },
-                   +[](TrackerOptions& x) { x.leg_reset_ratio = 0.5; }}) {
+                   +[](TrackerOptions& x) { x.leg_reset_ratio = 0.5; },
+                   +[](TrackerOptions& x) { x.torso_section_ratio = 1; },
+                   +[](TrackerOptions& x) { x.width_slab_bottom_ratio = 0.1; },
+                   +[](TrackerOptions& x) { x.width_min_off = 1; },
+                   +[](TrackerOptions& x) { x.width_mirror_margin = -0.1; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
@@ -1264,6 +1268,191 @@ TEST(Tracker, InitialisesOnForearmsJoinedByAHeldBarWhenTheHandsAreApart) {
   wide.init_collide_apart_ratio = 0.4;
   Tracker strict(wide);
   EXPECT_EQ(strict.update(f.input(g, 0)).state, TrackState::kInit);
+}
+
+}  // namespace
+}  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+// The widths of an elliptic section (semi-axes a along theta, b across)
+// along directions psi.
+std::vector<double> ellipse_widths(double a, double b, double theta,
+                                   const std::vector<double>& psi) {
+  std::vector<double> w;
+  for (const double p : psi) {
+    const double c = std::cos(p - theta), s = std::sin(p - theta);
+    w.push_back(2 * std::sqrt(a * a * c * c + b * b * s * s));
+  }
+  return w;
+}
+
+// Angle between two axes (mod pi), degrees.
+double axis_gap_deg(double u, double v) {
+  double d = std::fmod(std::abs(u - v), kPi);
+  return std::min(d, kPi - d) * 180 / kPi;
+}
+
+TEST(SectionAxes, TwoViewDirectionsGiveTheTurnAndItsMirror) {
+  // Four cameras 90 degrees apart see two directions; a chest turned 30 or
+  // 40 degrees off them has the same widths as one turned as far the other
+  // way: both come back, each within a degree.
+  const std::vector<double> psi{0, kPi / 2};
+  for (const double deg : {20.0, 30.0, 40.0, 45.0}) {
+    const double th = deg * kPi / 180;
+    std::vector<double> axes;
+    section_axes(psi, ellipse_widths(0.17, 0.119, th, psi), 0.7, 0.3, axes);
+    ASSERT_FALSE(axes.empty()) << deg;
+    double near = 180, mirror = 180;
+    for (const double t : axes) {
+      near = std::min(near, axis_gap_deg(t, th));
+      mirror = std::min(mirror, axis_gap_deg(t, -th));
+    }
+    EXPECT_LT(near, 1.0) << deg;
+    EXPECT_LT(mirror, 1.0) << deg;
+  }
+}
+
+TEST(SectionAxes, ThreeViewDirectionsGiveOneTurn) {
+  // Six cameras 60 degrees apart: one solution, even with the section's
+  // depth ratio off the model's (0.6 against 0.7).
+  const std::vector<double> psi{0, kPi / 3, 2 * kPi / 3};
+  for (const double deg : {10.0, 35.0, 70.0, 125.0}) {
+    const double th = deg * kPi / 180;
+    std::vector<double> axes;
+    section_axes(psi, ellipse_widths(0.17, 0.102, th, psi), 0.7, 0.3, axes);
+    ASSERT_EQ(axes.size(), 1U) << deg;
+    EXPECT_LT(axis_gap_deg(axes[0], th), 1.0) << deg;
+  }
+}
+
+TEST(SectionAxes, NothingFromARoundSectionOrOneDirection) {
+  // Equal widths from three directions 60 degrees apart: a round section.
+  std::vector<double> axes{1.0};
+  section_axes(std::vector<double>{0, kPi / 3, 2 * kPi / 3}, std::vector<double>{0.3, 0.3, 0.3},
+               0.7, 0.3, axes);
+  EXPECT_TRUE(axes.empty());
+  section_axes(std::vector<double>{0}, std::vector<double>{0.3}, 0.7, 0.3, axes);
+  EXPECT_TRUE(axes.empty());
+}
+
+}  // namespace
+}  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+// The puppet with an elliptic chest (the studio's bodies have one; the
+// puppet's own torso is round), carved as four orthographic cameras on the
+// world's +-x and +-y axes carve it: a voxel stays if the body fills some
+// voxel of its row along x and some voxel of its row along y, so every
+// horizontal section of a body turned off those axes becomes a rectangle
+// aligned with them. The skin voxels stay the puppet's own.
+void elliptic_chest_two_view_hull(const GridSpec& g, const BodyPose& pose, double yaw,
+                                  SyntheticSets& s) {
+  const Eigen::Vector3d c = 0.5 * (pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] +
+                                   pose.joints[static_cast<std::size_t>(idx(Joint::kPelvis))]);
+  const Eigen::Vector2d fwd(std::cos(yaw), std::sin(yaw));
+  for (int z = 0; z < g.nz; ++z) {
+    for (int y = 0; y < g.ny; ++y) {
+      for (int x = 0; x < g.nx; ++x) {
+        const Eigen::Vector3d q = g.centre(x, y, z) - c;
+        const double f = q.head<2>().dot(fwd);
+        const double l = q.x() * -fwd.y() + q.y() * fwd.x();
+        if (f * f / (0.13 * 0.13) + l * l / (0.19 * 0.19) + q.z() * q.z() / (0.25 * 0.25) <= 1) {
+          s.hull.set(x, y, z);
+        }
+      }
+    }
+  }
+  std::vector<std::uint8_t> along_x(static_cast<std::size_t>(g.ny) * g.nz, 0);
+  std::vector<std::uint8_t> along_y(static_cast<std::size_t>(g.nx) * g.nz, 0);
+  for (std::uint32_t i : s.hull.indices()) {
+    const Eigen::Vector3i v = g.coords(i);
+    along_x[static_cast<std::size_t>(v.y() + g.ny * v.z())] = 1;
+    along_y[static_cast<std::size_t>(v.x() + g.nx * v.z())] = 1;
+  }
+  s.hull.clear();
+  for (int z = 0; z < g.nz; ++z) {
+    for (int y = 0; y < g.ny; ++y) {
+      if (along_x[static_cast<std::size_t>(y + g.ny * z)] == 0) continue;
+      for (int x = 0; x < g.nx; ++x) {
+        if (along_y[static_cast<std::size_t>(x + g.nx * z)] != 0) s.hull.set(x, y, z);
+      }
+    }
+  }
+  s.surface.clear();
+  for (std::uint32_t i : s.hull.indices()) {
+    const Eigen::Vector3i v = g.coords(i);
+    int n = 0;
+    for (int dz = -1; dz <= 1; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = v.x() + dx, y = v.y() + dy, z = v.z() + dz;
+          n += g.inside(x, y, z) && s.hull.get(x, y, z) ? 1 : 0;
+        }
+      }
+    }
+    if (n < 27) s.surface.push_back(i);
+  }
+}
+
+// Per frame, the heading error (degrees) of D_l2r on the floor and whether
+// the chest's widths gave it, for that body turning from facing +x to
+// yaw_end before the four views.
+struct HeadingRun {
+  std::vector<double> error_deg;
+  int from_widths = 0;
+};
+
+HeadingRun turn_before_two_views(bool widths, double yaw_end) {
+  const GridSpec g = GridSpec::default_volume(128);
+  TrackerOptions o;
+  o.torso_width_heading = widths;
+  Tracker tracker(o);
+  const std::array<Eigen::Vector3d, 4> cams{Eigen::Vector3d(3, 0, 1.2), Eigen::Vector3d(0, 3, 1.2),
+                                            Eigen::Vector3d(-3, 0, 1.2),
+                                            Eigen::Vector3d(0, -3, 1.2)};
+  HeadingRun out;
+  Frame f;
+  for (int i = 0; i < 40; ++i) {
+    PuppetParams p;
+    p.yaw = ramp(i, 5, 30, 0.0, yaw_end);
+    p.arm_abduction = {0.1, 0.1};
+    const BodyPose pose = puppet_pose(p);
+    voxelise_body(pose, g, f.sets);
+    elliptic_chest_two_view_hull(g, pose, p.yaw, f.sets);
+    TrackerInput in = f.input(g, i);
+    in.cameras = cams;
+    const PoseResult r = tracker.update(in);
+    out.from_widths += r.width_heading ? 1 : 0;
+    if (r.state != TrackState::kTracking) {
+      out.error_deg.push_back(180);
+      continue;
+    }
+    // The subject's right, facing +x at yaw 0, is -y.
+    const Eigen::Vector2d truth(std::sin(p.yaw), -std::cos(p.yaw));
+    const Eigen::Vector2d est = r.left_to_right.head<2>().normalized();
+    out.error_deg.push_back(std::acos(std::clamp(truth.dot(est), -1.0, 1.0)) * 180 / kPi);
+  }
+  return out;
+}
+
+TEST(Tracker, TakesTheHeadingFromTheChestsWidthsWhenTheHullIsSquare) {
+  // Turned 40 degrees from the cameras, the chest's hull section is near a
+  // square and its spread says little; the widths across the cameras'
+  // lines of sight place the turn, the arms hanging at the sides widening
+  // it a little (the fit's model is the chest alone). The puppet's face
+  // shell also gives its heading; the studio's does not (see README).
+  const HeadingRun widths = turn_before_two_views(true, 40 * kPi / 180);
+  const HeadingRun spread = turn_before_two_views(false, 40 * kPi / 180);
+  EXPECT_GT(widths.from_widths, 5);
+  EXPECT_EQ(spread.from_widths, 0);
+  for (std::size_t i = 30; i < widths.error_deg.size(); ++i) {
+    EXPECT_LT(widths.error_deg[i], 8)
+        << "frame " << i << " (spread alone " << spread.error_deg[i] << ")";
+  }
 }
 
 }  // namespace

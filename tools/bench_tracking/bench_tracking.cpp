@@ -7,8 +7,11 @@
 
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cmath>
 #include <numbers>
+#include <span>
+#include <string>
 #include <vector>
 
 namespace hullcap {
@@ -37,29 +40,40 @@ const std::vector<SyntheticSets>& walk(int n) {
 void BM_TrackerUpdate(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const bool hull = state.range(1) != 0;
+  const bool with_cameras = state.range(2) != 0;
   const GridSpec g = GridSpec::default_volume(n);
   const auto& frames = walk(n);
   TrackerOptions o;
   o.use_hull = hull;
   Tracker tracker(o);
+  // Four cameras on the volume's sides, as the studio's default rig (the
+  // chest's widths across their lines of sight: torso_width_heading), or none.
+  const std::array<Eigen::Vector3d, 4> rig{Eigen::Vector3d(3, 0, 1.2), Eigen::Vector3d(0, 3, 1.2),
+                                           Eigen::Vector3d(-3, 0, 1.2),
+                                           Eigen::Vector3d(0, -3, 1.2)};
+  const std::span<const Eigen::Vector3d> cameras =
+      with_cameras ? std::span<const Eigen::Vector3d>(rig) : std::span<const Eigen::Vector3d>();
   int i = 0;
   int tracked = 0;
   for (auto _ : state) {
     const int k = i % 60;
     const SyntheticSets& f = frames[static_cast<std::size_t>(k < 30 ? k : 59 - k)];
-    const PoseResult r = tracker.update(TrackerInput{g, &f.hull, f.surface, f.skin, i});
+    const PoseResult r = tracker.update(TrackerInput{g, &f.hull, f.surface, f.skin, i, cameras});
     tracked += r.state == TrackState::kTracking ? 1 : 0;
     benchmark::DoNotOptimize(r.joints);
     ++i;
   }
   state.counters["tracked_fraction"] = static_cast<double>(tracked) / std::max(1, i);
   state.counters["hull_voxels"] = static_cast<double>(frames[0].hull.count());
-  state.SetLabel(hull ? "active = solid hull" : "active = visible surface");
+  state.SetLabel(std::string(hull ? "active = solid hull" : "active = visible surface") +
+                 (with_cameras ? ", 4 cameras" : ", no cameras"));
 }
 BENCHMARK(BM_TrackerUpdate)
-    ->Args({128, 1})
-    ->Args({128, 0})
-    ->Args({64, 1})
+    ->ArgNames({"grid", "hull", "cameras"})
+    ->Args({128, 1, 1})
+    ->Args({128, 1, 0})
+    ->Args({128, 0, 1})
+    ->Args({64, 1, 1})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0);
 

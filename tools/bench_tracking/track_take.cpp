@@ -58,6 +58,8 @@ int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
   ReconstructionSets sets_out;
   double track_s = 0;
   double track_cpu_s = 0;
+  std::vector<Eigen::Vector3d> centres;
+  for (const Camera& c : take.rig().cameras) centres.push_back(c.centre());
   for (int f = 0; f < n; ++f) {
     for (int c = 0; c < take.cameras(); ++c) {
       take.read_masks(f, c, sil[static_cast<std::size_t>(c)], skin[static_cast<std::size_t>(c)]);
@@ -67,7 +69,7 @@ int run(const std::string& take_dir, int grid_n, int max_frames, int skip,
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_s();
     const PoseResult r = tracker.update(
-        TrackerInput{sets_out.grid, &sets_out.hull, sets_out.visible, sets_out.skin, f});
+        TrackerInput{sets_out.grid, &sets_out.hull, sets_out.visible, sets_out.skin, f, centres});
     track_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     track_cpu_s += thread_cpu_s() - c0;
     PoseRecord p;
