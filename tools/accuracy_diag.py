@@ -7,7 +7,8 @@
       replays the clips with tracker options (`hullcap run --tracker-set`), writes
       WORK/diag/TAG_g<grid>_n<noise>/<clip>/, prints MPJPE per clip, per joint, mean.
       The clips are the report's (default), or every other clip under --clips
-      (held-out: a check that a change tuned on the report's clips carries over)
+      (held-out: a check that a change tuned on the report's clips carries over;
+      written to WORK/diag/TAG-ho_...)
   tools/accuracy_diag.py bias OUT [--clip SUBSTR]
       per joint: median and 90th-percentile error, the mean signed error in the
       truth's body frame (f = forward, l = subject's left, u = up) and the mean
@@ -17,6 +18,11 @@
       (or that have no estimate): where PCK@100 is lost
   tools/accuracy_diag.py frames OUT CLIP JOINT[,JOINT...] [--step 5]
       per frame: state, error, truth and estimate of the joints
+  tools/accuracy_diag.py elbows OUT
+      per clip: the elbows' error, its distance off the circle of the estimate's
+      own arm lengths about its shoulder and hand and along that circle, how far
+      that circle (the same lengths) about the truth's shoulder and hand misses
+      the truth's elbow, and the lengths' signed errors (mm)
 
 OUT is a folder written by `run`. Frames whose truth is outside the volume are
 skipped, as `hullcap eval` does. Takes are rendered on first use into WORK
@@ -55,8 +61,10 @@ def render(hullcap, clips_dir, work, clip, noise, seconds, yaw=0.0, cameras=4):
 
 def cmd_run(a):
     # TAG_g<grid>_n<noise>[_yaw<deg>][_c<n>]: take_name of no clip starts with "_".
+    # The held-out clips go to TAG-ho_...: one folder holds one clip set.
+    tag = a.tag if a.clip_set == "report" else f"{a.tag}-ho"
     out_root = os.path.join(a.work, "diag",
-                            f"{a.tag}_g{a.grid}" + take_name("", a.noise, a.rig_yaw, a.cameras))
+                            f"{tag}_g{a.grid}" + take_name("", a.noise, a.rig_yaw, a.cameras))
 
     def one(clip):
         take = render(a.hullcap, a.clips, a.work, clip, a.noise, a.seconds, a.rig_yaw,
@@ -180,6 +188,53 @@ def cmd_tail(a):
     print(f"{'all':16s} " + " ".join(f"{100 * x / n:5.1f}" for x in total))
 
 
+def circle_nearest(s, h, la, lf, x):
+    """The point nearest x on the circle of points la from s and lf from h."""
+    d = norm(sub(h, s))
+    u = [c / d for c in sub(h, s)]
+    along = (d * d + la * la - lf * lf) / (2 * d)
+    r = math.sqrt(max(0.0, la * la - along * along))
+    c = [s[i] + u[i] * along for i in range(3)]
+    v = sub(x, c)
+    v = [v[i] - u[i] * dot(v, u) for i in range(3)]
+    n = norm(v)
+    return [c[i] + (v[i] / n * r if n > 1e-9 else 0.0) for i in range(3)]
+
+
+def cmd_elbows(a):
+    # Per clip (both sides): the elbow's error, split into its distance off the
+    # circle of the estimate's own arm lengths about its shoulder and hand and
+    # its distance along it; the miss of that circle about the truth's shoulder
+    # and hand (the lengths' share); the lengths' signed errors.
+    rows = {}
+    for name, t, p in pairs(a.out, a.work):
+        if p.get("state") != "tracking" or not p.get("joints"):
+            continue
+        for side in "lr":
+            def g(rec, j):
+                return rec["joints"][f"{j}_{side}"]
+            se, ee, he = g(p, "shoulder"), g(p, "elbow"), g(p, "hand")
+            st, et, ht = g(t, "shoulder"), g(t, "elbow"), g(t, "hand")
+            la, lf = norm(sub(se, ee)), norm(sub(he, ee))
+            if norm(sub(he, se)) < 1e-6 or norm(sub(ht, st)) < 1e-6:
+                continue
+            near = circle_nearest(se, he, la, lf, et)
+            rows.setdefault(name, []).append([
+                norm(sub(ee, et)), norm(sub(et, near)), norm(sub(ee, near)),
+                norm(sub(et, circle_nearest(st, ht, la, lf, et))),
+                la - norm(sub(st, et)), lf - norm(sub(ht, et))])
+    head = ("error", "off", "along", "lengths", "d upper", "d lower")
+    print(f"{'clip':16s} " + " ".join(f"{h:>8s}" for h in head) + "  (mm)")
+    every = []
+    for name, v in rows.items():
+        every += v
+        print(f"{name[:16]:16s} " + " ".join(
+            f"{1000 * sum(r[i] for r in v) / len(v):8.1f}" for i in range(len(head))))
+    if every:
+        print(f"{'all':16s} " + " ".join(
+            f"{1000 * sum(r[i] for r in every) / len(every):8.1f}" for i in range(len(head))))
+
+
 def cmd_frames(a):
     joints = a.joints.split(",")
     for name, t, p in pairs(a.out, a.work):
@@ -221,8 +276,11 @@ def main():
     f.add_argument("clip", help="clip folder name, e.g. mb_05_02.bvh")
     f.add_argument("joints")
     f.add_argument("--step", type=int, default=5)
+    e = sp.add_parser("elbows")
+    e.add_argument("out")
     a = ap.parse_args()
-    {"run": cmd_run, "bias": cmd_bias, "tail": cmd_tail, "frames": cmd_frames}[a.cmd](a)
+    {"run": cmd_run, "bias": cmd_bias, "tail": cmd_tail, "frames": cmd_frames,
+     "elbows": cmd_elbows}[a.cmd](a)
 
 
 if __name__ == "__main__":
