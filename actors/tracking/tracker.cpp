@@ -103,6 +103,8 @@ void TrackerOptions::check() const {
               width_slab_bottom_ratio < 1,
           "width_slab_bottom_ratio",
           "must exceed width_slab_top_ratio >= 0 and be < 1 (of L_stat)");
+  require(crotch_max_ratio >= 0 && crotch_max_ratio < 1, "crotch_max_ratio",
+          "must be in [0, 1) (of L_stat; 0 = no bound)");
   require(width_min_off >= 0 && width_min_off < 0.785, "width_min_off", "must be in [0, pi/4) rad");
   require(width_max_turn >= 0 && width_max_turn <= 1.571, "width_max_turn",
           "must be in [0, pi/2] rad (0 = any turn)");
@@ -281,7 +283,7 @@ void Tracker::set_body(double stature) {
     tmp_widths_ = crotch_drops_;
     const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 5);
     std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
-    body_.crotch_drop = *q;
+    body_.crotch_drop = o.crotch_max_ratio > 0 ? std::min(*q, o.crotch_max_ratio * stature) : *q;
     body_.pelvis_drop = body_.crotch_drop - o.pelvis_above_crotch_ratio * stature;
     body_.hip_drop = body_.crotch_drop - o.hip_above_crotch_ratio * stature;
   }

@@ -151,6 +151,11 @@ struct TrackerOptions {
   bool measure_crotch = true;
   double pelvis_above_crotch_ratio = 0.095;  // / L_stat
   double hip_above_crotch_ratio = 0.07;      // / L_stat
+  // The measured crotch at most this far below B (/ L_stat; 0 = no bound):
+  // thighs whose gap the cameras do not carve (touching, or a performer
+  // facing between two cameras) only lower it. The CMU skeletons' crotches
+  // lie 0.39-0.45 L below B.
+  double crotch_max_ratio = 0.46;
   bool measure_thigh = false;  // thigh length: median hips' prior to knee, refine frames
   // Leg length (hip to ankle, thigh + calf) from the hips' prior to the
   // sole-anchored ankles over the refine frames: this quantile of the

@@ -67,6 +67,7 @@ constexpr Named kFields[] = {
     {"arm_swap_margin", &TrackerOptions::arm_swap_margin},
     {"hands_outside_head", &TrackerOptions::hands_outside_head},
     {"measure_arms", &TrackerOptions::measure_arms},
+    {"crotch_max_ratio", &TrackerOptions::crotch_max_ratio},
     {"measure_arms_colliding", &TrackerOptions::measure_arms_colliding},
     {"hip_prior_weight", &TrackerOptions::hip_prior_weight},
     {"hip_drop_ratio", &TrackerOptions::hip_drop_ratio},

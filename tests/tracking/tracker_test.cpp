@@ -712,6 +712,38 @@ TEST(Tracker, MeasuresTheCrotchAndPlacesThePelvisFromIt) {
   EXPECT_NEAR(rp.back().body.pelvis_drop, fixed.pelvis_ratio * rp.back().body.stature, 1e-9);
 }
 
+TEST(Tracker, BoundsTheMeasuredCrotch) {
+  // A crotch measured too low (legs whose gap the cameras do not carve) is
+  // held at crotch_max_ratio below B, and the pelvis and hips with it.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.hip_abduction = {0.12, 0.12};
+    p.hip_flexion = {0.1 * std::sin(0.3 * i), -0.1 * std::sin(0.3 * i)};
+    return p;
+  };
+  TrackerOptions free_opt = fixed_legs();
+  free_opt.crotch_max_ratio = 0;
+  Tracker free_tracker(free_opt);
+  const PoseResult measured = run(free_tracker, g, 35, script).back();
+  ASSERT_EQ(measured.state, TrackState::kTracking);
+  const double h = measured.body.stature;
+  const double bound = measured.body.crotch_drop / h - 0.03;
+  TrackerOptions bounded_opt = fixed_legs();
+  bounded_opt.crotch_max_ratio = bound;
+  Tracker bounded_tracker(bounded_opt);
+  const PoseResult bounded = run(bounded_tracker, g, 35, script).back();
+  ASSERT_EQ(bounded.state, TrackState::kTracking);
+  EXPECT_NEAR(bounded.body.crotch_drop, bound * bounded.body.stature, 1e-9);
+  EXPECT_NEAR(
+      bounded.body.pelvis_drop,
+      bounded.body.crotch_drop - bounded_opt.pelvis_above_crotch_ratio * bounded.body.stature,
+      1e-9);
+  // The default bound leaves this puppet's crotch as measured.
+  Tracker plain(fixed_legs());
+  EXPECT_NEAR(run(plain, g, 35, script).back().body.crotch_drop, measured.body.crotch_drop, 1e-9);
+}
+
 TEST(Tracker, MeasuresTheLegLengthFromTheHipsToTheSoles) {
   // Fixed ratios 12 % short of the puppet's legs (thigh + calf = 0.54 h):
   // the leg length is measured over the refine frames as the hips' prior's
