@@ -103,6 +103,7 @@ void TrackerOptions::check() const {
               width_slab_bottom_ratio < 1,
           "width_slab_bottom_ratio",
           "must exceed width_slab_top_ratio >= 0 and be < 1 (of L_stat)");
+  require(recover_perp >= 0 && recover_perp < 0.785, "recover_perp", "must be in [0, pi/4) rad");
   require(crotch_max_ratio >= 0 && crotch_max_ratio < 1, "crotch_max_ratio",
           "must be in [0, 1) (of L_stat; 0 = no bound)");
   require(width_min_off >= 0 && width_min_off < 0.785, "width_min_off", "must be in [0, pi/4) rad");
@@ -870,7 +871,9 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
       // direction could (a spin), so the held direction is the stale one.
       const Vec3 last = orthogonal_unit(prev_.b2f_fit, d, cur_.b2f);
       const double a = cur_.b2f.dot(last);
-      if (options_.facing_recover && prev_.facing_held > 0 && std::abs(a) >= lim) {
+      if (options_.facing_recover && prev_.facing_held > 0 && std::abs(a) >= lim &&
+          !(options_.recover_perp > 0 && !spread_axis &&
+            std::abs(c) < std::sin(options_.recover_perp))) {
         // Its sign: the face lies in front of the head's centre (the fits'
         // signs came from the stale direction), else that fit's.
         out.facing_fix = 3;

@@ -224,6 +224,11 @@ struct TrackerOptions {
   // turn (a spin) outruns the held direction, and holding it would keep
   // the facing and the hands' sides stale for the rest of the turn.
   bool facing_recover = true;
+  // ... but not a fit within recover_perp (rad) of a right angle to the held
+  // direction while the torso's spread is weak (its variance ratio under
+  // torso_anisotropy): a near-square section's depth and width axes swap,
+  // two frames in a row, without the body turning (0 = take those too).
+  double recover_perp = 0.35;
   double epsilon_head = 0.001;  // m: head sphere centre step that ends the fit
   // rad: a head axis turning more than this from the previous frame's (from
   // the vertical at initialisation) is noise; the previous one is kept.

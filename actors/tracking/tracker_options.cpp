@@ -83,6 +83,7 @@ constexpr Named kFields[] = {
     {"torso_anisotropy", &TrackerOptions::torso_anisotropy},
     {"facing_max_step", &TrackerOptions::facing_max_step},
     {"facing_recover", &TrackerOptions::facing_recover},
+    {"recover_perp", &TrackerOptions::recover_perp},
     {"warm_reinit", &TrackerOptions::warm_reinit},
     {"second_body_ratio", &TrackerOptions::second_body_ratio},
     {"head_axis_from_neck", &TrackerOptions::head_axis_from_neck},

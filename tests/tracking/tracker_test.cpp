@@ -999,7 +999,8 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.torso_section_ratio = 1; },
                    +[](TrackerOptions& x) { x.width_slab_bottom_ratio = 0.1; },
                    +[](TrackerOptions& x) { x.width_min_off = 1; },
-                   +[](TrackerOptions& x) { x.width_mirror_margin = -0.1; }}) {
+                   +[](TrackerOptions& x) { x.width_mirror_margin = -0.1; },
+                   +[](TrackerOptions& x) { x.recover_perp = 1; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
