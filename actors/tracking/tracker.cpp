@@ -104,8 +104,6 @@ void TrackerOptions::check() const {
           "width_slab_bottom_ratio",
           "must exceed width_slab_top_ratio >= 0 and be < 1 (of L_stat)");
   require(recover_perp >= 0 && recover_perp < 0.785, "recover_perp", "must be in [0, pi/4) rad");
-  require(crotch_max_ratio >= 0 && crotch_max_ratio < 1, "crotch_max_ratio",
-          "must be in [0, 1) (of L_stat; 0 = no bound)");
   require(width_min_off >= 0 && width_min_off < 0.785, "width_min_off", "must be in [0, pi/4) rad");
   require(width_max_turn >= 0 && width_max_turn <= 1.571, "width_max_turn",
           "must be in [0, pi/2] rad (0 = any turn)");
@@ -113,6 +111,8 @@ void TrackerOptions::check() const {
           "must be in [0, pi/2] rad");
   require(width_near_best >= 0 && width_near_best <= 1, "width_near_best",
           "must be in [0, 1] (of the residual's range)");
+  require(crotch_max_ratio >= 0 && crotch_max_ratio < 1, "crotch_max_ratio",
+          "must be in [0, 1) (of L_stat; 0 = no bound)");
   require(elbow_guess_weight >= 0, "elbow_guess_weight",
           "must be >= 0 (samples per circle radius)");
   require(collide_continuity_margin >= 0, "collide_continuity_margin", "must be >= 0 m");
@@ -946,44 +946,40 @@ bool Tracker::width_heading(const Vec3& d, const Vec3& ref, Vec3* l2r) {
   const double h = body_.stature;
   const double top = options_.width_slab_top_ratio * h;
   const double bottom = options_.width_slab_bottom_ratio * h;
+  slab_pts_.clear();
   Vec3 s = Vec3::Zero();
-  int n = 0;
   for (std::size_t k = 0; k < pts_.size(); ++k) {
     if (active_[k] == 0) continue;
-    const Vec3 q = pts_[k].cast<double>() - cur_.b;
-    const double along = q.dot(d);
+    const Vec3 p = pts_[k].cast<double>();
+    const double along = (p - cur_.b).dot(d);
     if (along < top || along > bottom) continue;
-    s += q;
-    ++n;
+    slab_pts_.push_back(pts_[k]);
+    s += p;
   }
-  if (n < options_.min_component) return false;
-  const Vec3 cog = cur_.b + s / n;
+  if (static_cast<int>(slab_pts_.size()) < options_.min_component) return false;
+  const Vec3 cog = s / static_cast<double>(slab_pts_.size());
   const Vec3 e1 = orthogonal_unit(Vec3::UnitX(), d, Vec3::UnitY());
   const Vec3 e2 = d.cross(e1);
   // Per camera: the direction across its line of sight, and the slab's
   // extent along it (the silhouette's width there).
   constexpr std::size_t kMax = 16;
   std::array<double, kMax> psi{}, lo{}, hi{};
+  std::array<Vec3, kMax> across{};
   std::size_t m = 0;
   for (const Vec3& c : cameras_) {
     if (m == kMax) break;
     Vec3 v = c - cog;
     v -= v.dot(d) * d;
     if (v.norm() < 1e-6) continue;
-    const Vec3 across = d.cross(v).normalized();
-    psi[m] = std::atan2(across.dot(e2), across.dot(e1));
+    across[m] = d.cross(v).normalized();
+    psi[m] = std::atan2(across[m].dot(e2), across[m].dot(e1));
     lo[m] = std::numeric_limits<double>::max();
     hi[m] = -std::numeric_limits<double>::max();
     ++m;
   }
   if (m < 2) return false;
-  std::array<Vec3, kMax> across{};
-  for (std::size_t i = 0; i < m; ++i) across[i] = std::cos(psi[i]) * e1 + std::sin(psi[i]) * e2;
-  for (std::size_t k = 0; k < pts_.size(); ++k) {
-    if (active_[k] == 0) continue;
-    const Vec3 q = pts_[k].cast<double>() - cog;
-    const double along = (q + cog - cur_.b).dot(d);
-    if (along < top || along > bottom) continue;
+  for (const Point3f& pf : slab_pts_) {
+    const Vec3 q = pf.cast<double>() - cog;
     for (std::size_t i = 0; i < m; ++i) {
       const double x = q.dot(across[i]);
       lo[i] = std::min(lo[i], x);

@@ -546,6 +546,7 @@ class Tracker {
   bool have_limb_occ_ = false;
   std::vector<Eigen::Vector3d> cameras_;  // this frame's camera centres
   std::vector<double> axes_;              // section_axes' candidates
+  std::vector<Point3f> slab_pts_;         // width_heading's chest slab
   std::vector<std::uint32_t> hand_skin_;  // skin positions of the hand candidates
   Components hand_comps_;
   // Scratch: the hands relabelled at an initialisation (init_min_skin_component).

@@ -678,21 +678,22 @@ TEST(Tracker, FollowsTheHeadOnABentNeck) {
   EXPECT_LT(joint_error(rs.back(), truth.back(), idx(Joint::kHeadTop)), 0.025);
 }
 
+// Legs apart (0.12 rad each), stepping on the spot: the gap between them
+// is seen below the torso on every frame.
+PuppetParams stepping_legs_apart(int i) {
+  PuppetParams p;
+  p.hip_abduction = {0.12, 0.12};
+  p.hip_flexion = {0.1 * std::sin(0.3 * i), -0.1 * std::sin(0.3 * i)};
+  return p;
+}
+
 TEST(Tracker, MeasuresTheCrotchAndPlacesThePelvisFromIt) {
   // Legs apart: the gap between them is seen below the torso, and the
   // pelvis and hips follow it rather than the fixed ratio from B.
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker(fixed_legs());
   std::vector<BodyPose> truth;
-  const auto rs = run(
-      tracker, g, 35,
-      [](int i) {
-        PuppetParams p;
-        p.hip_abduction = {0.12, 0.12};
-        p.hip_flexion = {0.1 * std::sin(0.3 * i), -0.1 * std::sin(0.3 * i)};
-        return p;
-      },
-      &truth);
+  const auto rs = run(tracker, g, 35, stepping_legs_apart, &truth);
   const PoseResult& last = rs.back();
   ASSERT_EQ(last.state, TrackState::kTracking) << describe(last, truth.back());
   const double h = last.body.stature;
@@ -716,12 +717,7 @@ TEST(Tracker, BoundsTheMeasuredCrotch) {
   // A crotch measured too low (legs whose gap the cameras do not carve) is
   // held at crotch_max_ratio below B, and the pelvis and hips with it.
   const GridSpec g = GridSpec::default_volume(128);
-  const auto script = [](int i) {
-    PuppetParams p;
-    p.hip_abduction = {0.12, 0.12};
-    p.hip_flexion = {0.1 * std::sin(0.3 * i), -0.1 * std::sin(0.3 * i)};
-    return p;
-  };
+  const auto script = stepping_legs_apart;
   TrackerOptions free_opt = fixed_legs();
   free_opt.crotch_max_ratio = 0;
   Tracker free_tracker(free_opt);
@@ -749,12 +745,7 @@ TEST(Tracker, MeasuresTheLegLengthFromTheHipsToTheSoles) {
   // the leg length is measured over the refine frames as the hips' prior's
   // reach to the sole-anchored ankles, and the knees and hips follow it.
   const GridSpec g = GridSpec::default_volume(128);
-  const auto script = [](int i) {
-    PuppetParams p;
-    p.hip_abduction = {0.12, 0.12};
-    p.hip_flexion = {0.1 * std::sin(0.3 * i), -0.1 * std::sin(0.3 * i)};
-    return p;
-  };
+  const auto script = stepping_legs_apart;
   TrackerOptions o;
   o.thigh_ratio = 0.22;
   o.calf_ratio = 0.255;
