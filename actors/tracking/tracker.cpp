@@ -90,6 +90,13 @@ void TrackerOptions::check() const {
           "must be in [0, 0.5) (of L_stat)");
   require(shoulder_half_width_ratio > 0 && shoulder_half_width_ratio < 0.5,
           "shoulder_half_width_ratio", "must be in (0, 0.5) (of L_stat)");
+  require(shoulder_top_ratio >= 0 && shoulder_top_ratio < 0.1, "shoulder_top_ratio",
+          "must be in [0, 0.1) (of L_stat)");
+  require(shoulder_extent_max_ratio >= 0 && shoulder_extent_max_ratio < 0.5,
+          "shoulder_extent_max_ratio", "must be in [0, 0.5) (of L_stat; 0 = off)");
+  require(shoulder_extent_hand_drop_ratio >= 0 && shoulder_extent_hand_drop_ratio < 0.5,
+          "shoulder_extent_hand_drop_ratio", "must be in [0, 0.5) (of L_stat; 0 = off)");
+  require(shoulder_hung_frames >= 1, "shoulder_hung_frames", "must be >= 1");
   require(min_head_fill >= 0 && min_head_fill < 1, "min_head_fill", "must be in [0, 1)");
   require(!elbow_ik || shoulder_half_width_ratio > 0, "elbow_ik",
           "needs shoulder_half_width_ratio > 0");
@@ -242,7 +249,11 @@ void Tracker::set_body(double stature) {
   if (o.measure_shoulders && !shoulder_widths_.empty()) {
     // A low quantile: the hull only grows a side (an arm held out, a hand on
     // the hip), so the narrowest frames are the nearest to the shoulders.
-    tmp_widths_ = shoulder_widths_;
+    // Frames whose arm hangs below the shoulder, when there are enough.
+    const bool hung =
+        o.shoulder_extent_hand_drop_ratio > 0 &&
+        shoulder_widths_hung_.size() >= static_cast<std::size_t>(o.shoulder_hung_frames);
+    tmp_widths_ = hung ? shoulder_widths_hung_ : shoulder_widths_;
     const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 4);
     std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
     body_.shoulder_half_width =
@@ -271,7 +282,7 @@ void Tracker::set_body(double stature) {
       const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(9 * tmp_widths_.size() / 10);
       std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
       body_.shoulder_drop =
-          std::clamp(*q + o.shoulder_surface_ratio * stature, 0.03 * stature, 0.2 * stature);
+          std::clamp(*q + o.shoulder_top_ratio * stature, 0.03 * stature, 0.2 * stature);
     }
   }
   body_.pelvis_drop = o.pelvis_ratio > 0 ? o.pelvis_ratio * stature : body_.torso_length;
@@ -387,7 +398,7 @@ double Tracker::crotch_extent() const {
   return best;
 }
 
-double Tracker::shoulder_extent() const {
+double Tracker::shoulder_extent(double* hung) const {
   // The hull's half width across the torso at the shoulders' height: in a
   // slab about the shoulder prior's height, the lateral run of occupied
   // voxels from the torso axis outwards on each side, to the first gap
@@ -406,14 +417,31 @@ double Tracker::shoulder_extent() const {
     const int k = static_cast<int>(std::floor(std::abs(lat) / bin));
     if (k < kBins) occ[lat > 0 ? 1 : 0][static_cast<std::size_t>(k)] = true;
   }
+  // A side whose run goes on past the widest shoulders holds an arm held
+  // out (a T pose): the other side alone, or nothing this frame.
+  const double widest = options_.shoulder_extent_max_ratio * h;
   double sum = 0;
-  for (const auto& side : occ) {
+  double sum_hung = 0;
+  int sides = 0;
+  int sides_hung = 0;
+  for (std::size_t s = 0; s < occ.size(); ++s) {
+    const auto& side = occ[s];
     int k = 0;
     while (k < kBins && side[static_cast<std::size_t>(k)]) ++k;
-    if (k == 0 || k == kBins) return -1;  // no torso there, or no end in sight
+    if (k == 0) return -1;  // no torso there
+    if (k == kBins || (widest > 0 && k * bin > widest)) continue;
     sum += k * bin;
+    ++sides;
+    // An arm held out or up runs through the slab: a side whose hand hangs
+    // well below the shoulder shows the shoulder's own width.
+    const Vec3& hand = J(cur_.j, s == 1 ? Joint::kHandR : Joint::kHandL);
+    if ((hand - cur_.b).dot(cur_.t2d) >= drop + options_.shoulder_extent_hand_drop_ratio * h) {
+      sum_hung += k * bin;
+      ++sides_hung;
+    }
   }
-  return 0.5 * sum;
+  if (hung != nullptr) *hung = sides_hung > 0 ? sum_hung / sides_hung : -1;
+  return sides > 0 ? sum / sides : -1;
 }
 
 void Tracker::shoulder_tops(ShoulderTops& out) const {
@@ -2017,6 +2045,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
       }
     } else {
       shoulder_widths_.clear();
+      shoulder_widths_hung_.clear();
       shoulder_tops_.clear();
       arm_totals_.fill(0);
       arm_frames_ = 0;
@@ -2035,6 +2064,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
         stature_sum_ = 0;
         have_measured_body_ = false;
         shoulder_widths_.clear();
+        shoulder_widths_hung_.clear();
         shoulder_tops_.clear();
         filter_.reset();
       }
@@ -2066,8 +2096,10 @@ PoseResult Tracker::update(const TrackerInput& in) {
       stature_sum_ += stature_now_;
       ++frames_since_init_;
       if (options_.measure_shoulders) {
-        const double w = shoulder_extent();
+        double hung = -1;
+        const double w = shoulder_extent(&hung);
         if (w > 0) shoulder_widths_.push_back(w);
+        if (hung > 0) shoulder_widths_hung_.push_back(hung);
         if (options_.measure_shoulder_drop) {
           shoulder_tops_.emplace_back();
           shoulder_tops(shoulder_tops_.back());

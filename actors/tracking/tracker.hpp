@@ -77,12 +77,25 @@ struct TrackerOptions {
   // height, less the arm's radius) instead of shoulder_half_width_ratio.
   bool measure_shoulders = true;
   double shoulder_surface_ratio = 0.03;  // joint centre inside the hull's side, / L_stat
+  // A side of the hull wider than this at shoulder height is an arm held
+  // out, not a shoulder (0 = every side counts), / L_stat.
+  double shoulder_extent_max_ratio = 0.2;
+  // The half width from the sides whose hand hangs at least this far below
+  // the shoulder prior (an arm held out or raised runs through the slab at
+  // shoulder height and widens it; daz/05_14 starts its track arms out),
+  // when shoulder_hung_frames such widths or more were seen over the refine
+  // frames; otherwise from every side. 0 = every side, / L_stat.
+  double shoulder_extent_hand_drop_ratio = 0.15;
+  int shoulder_hung_frames = 5;
   // And the shoulders' drop below B: the top of the hull above the
   // shoulder (the outer quarter of the half width, over the refine frames;
-  // a high quantile, raised arms only lift it) less shoulder_surface_ratio.
-  // Off: 0.7 mm better on the studio clips, but a centimetre's change of the
-  // shoulders moves the arm-length measurement (see README).
-  bool measure_shoulder_drop = false;
+  // a high quantile, raised arms only lift it) plus shoulder_top_ratio.
+  // Off: the fixed shoulder_drop_ratio (mb/12_03's shoulders lie 0.118 L
+  // below B, daz's 0.073: the fixed 0.085 put them 5 cm high on mb/12_03).
+  bool measure_shoulder_drop = true;
+  // The joint centre below the hull's top there, / L_stat (mb bodies 0.02,
+  // daz 0.005-0.01, max 0.03 on the studio's clips).
+  double shoulder_top_ratio = 0.015;
 
   // Elbows: the forearm-axis elbow moved onto the circle that keeps the
   // upper arm (L_arm from the shoulder prior) and the forearm (hand to elbow)
@@ -471,7 +484,7 @@ class Tracker {
   bool upper_thigh_lateral(std::span<const std::uint32_t> comp, double cut, double& lat) const;
   bool bones_plausible() const;
   void set_body(double stature);
-  [[nodiscard]] double shoulder_extent() const;
+  [[nodiscard]] double shoulder_extent(double* hung = nullptr) const;
   static constexpr int kShoulderBins = 64;
   using ShoulderTops = std::array<float, 2 * kShoulderBins>;
   void shoulder_tops(ShoulderTops& out) const;
@@ -498,8 +511,9 @@ class Tracker {
   bool ever_tracked_ = false;
   int frames_since_init_ = 0;
   double stature_sum_ = 0;
-  std::vector<double> shoulder_widths_;      // shoulder_extent() over the refine frames
-  std::vector<ShoulderTops> shoulder_tops_;  // shoulder_tops() over the refine frames
+  std::vector<double> shoulder_widths_;       // shoulder_extent() over the refine frames
+  std::vector<double> shoulder_widths_hung_;  // the same, sides whose hand hangs below
+  std::vector<ShoulderTops> shoulder_tops_;   // shoulder_tops() over the refine frames
   std::vector<double> tmp_widths_;
   static constexpr std::array<double, 3> kArmUpper{0.17, 0.19, 0.21};
   static constexpr std::array<double, 5> kArmLower{0.12, 0.14, 0.16, 0.18, 0.20};

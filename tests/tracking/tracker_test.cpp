@@ -208,9 +208,13 @@ TrackerOptions fixed_legs() {
 // studio's bodies' 0.085 L (the tracker's default prior, tuned on them).
 // With the prior 2.6 cm above the puppet's shoulders the two tests of the
 // elbows on raised and bent arms miss their bounds; they use the puppet's
-// own shoulders.
+// own shoulders. Its joints also lie deeper below the hull's top than the
+// studio bodies' (0.03 h against the default shoulder_top_ratio 0.015 L), so
+// the measured drop would move them 2.6 cm up again: not measured here
+// (MeasuresTheShouldersDrop covers the measurement).
 TrackerOptions puppet_shoulders(TrackerOptions o = {}) {
   o.shoulder_drop_ratio = 0.10;
+  o.measure_shoulder_drop = false;
   return o;
 }
 
@@ -266,7 +270,7 @@ TEST(Tracker, FollowsWalkingSteps) {
 
 TEST(Tracker, FollowsJoinedHands) {
   const GridSpec g = GridSpec::default_volume(128);
-  Tracker tracker;
+  Tracker tracker(puppet_shoulders());
   std::vector<BodyPose> truth;
   const auto rs = run(
       tracker, g, 40,
@@ -321,7 +325,7 @@ std::vector<PoseResult> run_hidden_hand(const TrackerOptions& o, bool face_piece
 
 TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
   std::vector<BodyPose> truth;
-  const auto rs = run_hidden_hand(fixed_legs(), false, truth);
+  const auto rs = run_hidden_hand(puppet_shoulders(fixed_legs()), false, truth);
   EXPECT_EQ(rs[15].hands, HandsCase::kOne);
   EXPECT_TRUE(rs[15].tracked[static_cast<std::size_t>(idx(Joint::kHandR))]);
   EXPECT_EQ(rs[30].hands, HandsCase::kTwoDistinct);
@@ -619,6 +623,43 @@ TEST(Tracker, MeasuresTheShouldersHalfWidth) {
   EXPECT_NEAR(rp.back().body.shoulder_half_width, 0.2 * rp.back().body.stature, 1e-9);
 }
 
+TEST(Tracker, MeasuresTheShouldersHalfWidthWhenTheTrackStartsInATPose) {
+  // The arms held out sideways for the first half of the refine frames (a
+  // T pose), then lowered: at shoulder height the hull runs on along the
+  // arms, so only the frames whose hands hang below the shoulders measure
+  // the shoulders' width.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    const double a = ramp(i, 22, 24, 1.2, 0.25 + 0.01 * (i % 5));
+    p.arm_abduction = {a, a};
+    p.elbow_flexion = {0.1, 0.1};
+    return p;
+  };
+  const auto half_of = [](const BodyPose& t) {
+    return 0.5 * (t.joints[static_cast<std::size_t>(idx(Joint::kShoulderL))] -
+                  t.joints[static_cast<std::size_t>(idx(Joint::kShoulderR))])
+                     .norm();
+  };
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 35, script, &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  EXPECT_NEAR(rs.back().body.shoulder_half_width, half_of(truth.back()), 0.025);
+  // Every frame's width instead: the held-out arms widen the shoulders.
+  TrackerOptions all;
+  all.shoulder_extent_hand_drop_ratio = 0;
+  all.shoulder_extent_max_ratio = 0;
+  Tracker plain(all);
+  std::vector<BodyPose> truth_all;
+  const auto ra = run(plain, g, 35, script, &truth_all);
+  ASSERT_EQ(ra.back().state, TrackState::kTracking);
+  EXPECT_GT(ra.back().body.shoulder_half_width, half_of(truth_all.back()) + 0.04);
+  std::printf("  half width: truth %.3f m, hung arms %.3f, every frame %.3f\n",
+              half_of(truth.back()), rs.back().body.shoulder_half_width,
+              ra.back().body.shoulder_half_width);
+}
+
 TEST(Tracker, MeasuresTheShouldersDrop) {
   // Over the refine frames the shoulders' height below B comes from the top
   // of the hull over them: a wrong fixed ratio is corrected.
@@ -638,6 +679,7 @@ TEST(Tracker, MeasuresTheShouldersDrop) {
   };
   TrackerOptions o;
   o.measure_shoulder_drop = true;
+  o.shoulder_top_ratio = 0.03;   // the puppet's joints lie deeper below the top (see above)
   o.shoulder_drop_ratio = 0.05;  // the puppet's is 0.10
   Tracker measured(o);
   std::vector<BodyPose> truth;
