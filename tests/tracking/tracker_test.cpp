@@ -624,10 +624,10 @@ TEST(Tracker, MeasuresTheShouldersHalfWidth) {
 }
 
 TEST(Tracker, MeasuresTheShouldersHalfWidthWhenTheTrackStartsInATPose) {
-  // The arms held out sideways for the first half of the refine frames (a
-  // T pose), then lowered: at shoulder height the hull runs on along the
-  // arms, so only the frames whose hands hang below the shoulders measure
-  // the shoulders' width.
+  // The arms held out sideways (a T pose) for the first 22 of the 30 refine
+  // frames, too many for the widths' low quantile to pass over, then
+  // lowered: at shoulder height the hull runs on along the arms, so only the
+  // frames whose hands hang below the shoulders measure their width.
   const GridSpec g = GridSpec::default_volume(128);
   const auto script = [](int i) {
     PuppetParams p;
