@@ -1303,6 +1303,25 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
     }
     out.hands = HandsCase::kNone;
   }
+  if (options_.carry_hands_with_torso && !init && (!seen_l || !seen_r)) {
+    // A hand not seen (in a pocket, behind the back, against the belly)
+    // moves with the torso, not left where it was last seen: the rigid
+    // motion of the torso frame (B; D_b2f, D_l2r, D_t2d) since the last frame.
+    Eigen::Matrix3d before;
+    Eigen::Matrix3d now;
+    before << prev_.b2f, prev_.l2r, prev_.t2d;
+    now << cur_.b2f, cur_.l2r, cur_.t2d;
+    const Eigen::Matrix3d turn = now * before.transpose();
+    const auto move = [&](Vec3& q) { q = cur_.b + turn * (q - prev_.b); };
+    if (!seen_l) {
+      move(hl);
+      move(el);
+    }
+    if (!seen_r) {
+      move(hr);
+      move(er);
+    }
+  }
   for (Joint k : {Joint::kHandL, Joint::kElbowL}) carry(k, seen_l);
   for (Joint k : {Joint::kHandR, Joint::kElbowR}) carry(k, seen_r);
   hands_case_ = out.hands;

@@ -321,7 +321,11 @@ struct TrackerOptions {
   double min_stature = 1.0;   // m: shorter L_stat at init is not a standing person
   double max_stature = 2.3;   // m
   int max_carry_frames = 15;  // frames a hidden hand / leg keeps its last estimate as tracked
-  int refine_frames = 30;     // frames after init over which L_stat is averaged
+  // A hidden hand (and its elbow) moves with the torso frame while carried
+  // (the rigid motion of B and D_b2f, D_l2r, D_t2d since the last frame);
+  // false = kept where it was last seen.
+  bool carry_hands_with_torso = true;
+  int refine_frames = 30;  // frames after init over which L_stat is averaged
   // Beyond the paper: after a loss, a person about as tall as the body
   // measured over a whole refine period (within 5 %) is taken to be that
   // person again: the measured body is kept, and the initialisation takes

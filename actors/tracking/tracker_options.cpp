@@ -121,6 +121,7 @@ constexpr Named kFields[] = {
     {"min_stature", &TrackerOptions::min_stature},
     {"max_stature", &TrackerOptions::max_stature},
     {"max_carry_frames", &TrackerOptions::max_carry_frames},
+    {"carry_hands_with_torso", &TrackerOptions::carry_hands_with_torso},
     {"refine_frames", &TrackerOptions::refine_frames},
 };
 

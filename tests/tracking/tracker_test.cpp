@@ -332,6 +332,50 @@ TEST(Tracker, KeepsAHiddenHandAndFindsItAgain) {
   expect_tracked_well(rs, truth, 25, 70);
 }
 
+// The puppet walks forward 2.5 cm a frame (0.75 m/s) and turns 0.3 rad while
+// its right hand is gloved (no skin) over frames 10-24; the hidden hand's
+// error over those frames, the largest and the last.
+std::pair<double, double> hidden_hand_walking(const TrackerOptions& o) {
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker tracker(o);
+  Frame f;
+  double worst = 0;
+  double last = 0;
+  for (int i = 0; i < 30; ++i) {
+    PuppetParams p;
+    p.position = {-0.35 + 0.025 * i, 0};
+    p.yaw = ramp(i, 10, 25, 0.0, 0.3);
+    p.arm_abduction = {0.3, 0.3};
+    VoxeliseOptions vox;
+    const bool hidden = i >= 10 && i < 25;
+    vox.skin_hand_r = !hidden;
+    const BodyPose pose = puppet_pose(p);
+    voxelise_body(pose, g, f.sets, vox);
+    const PoseResult r = tracker.update(f.input(g, i));
+    EXPECT_EQ(r.state, TrackState::kTracking) << "frame " << i;
+    if (hidden) {
+      EXPECT_EQ(r.hands, HandsCase::kOne) << "frame " << i;
+      const double e = joint_error(r, pose, idx(Joint::kHandR));
+      worst = std::max(worst, e);
+      last = e;
+    }
+  }
+  return {worst, last};
+}
+
+TEST(Tracker, CarriesAHiddenHandWithTheTorso) {
+  const auto [worst, last] = hidden_hand_walking(puppet_shoulders(fixed_legs()));
+  std::printf("  hidden hand: worst %.1f mm, last %.1f mm\n", 1000 * worst, 1000 * last);
+  EXPECT_LT(worst, 0.06);
+  // Left where it was last seen, the hand trails the walk and the turn (0.48 m
+  // by frame 24).
+  TrackerOptions o = puppet_shoulders(fixed_legs());
+  o.carry_hands_with_torso = false;
+  const auto [worst_off, last_off] = hidden_hand_walking(o);
+  std::printf("  kept in place: worst %.1f mm, last %.1f mm\n", 1000 * worst_off, 1000 * last_off);
+  EXPECT_GT(last_off, 0.25);
+}
+
 TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
   std::vector<BodyPose> truth;
   const auto rs = run_hidden_hand({}, true, truth);
