@@ -853,6 +853,9 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
   J(cur_.j, Joint::kPelvis) = b + d * body_.pelvis_drop;
   cur_.b2f = orthogonal_unit(cur_.b2f, d, prev_.b2f);
   bool spread_axis = false;
+  // The torso's widest spread across its axis (its left-right line, however
+  // weak), for the chest widths' mirror check.
+  Vec3 spread_l2r = Vec3::Zero();
   if (options_.torso_depth_axis) {
     // A torso is wider than deep: the least-spread direction of the torso
     // voxels across the torso axis is back-to-front, steadier than the face
@@ -868,6 +871,7 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
     // Eigenvalues ascending: [0] ~ 0 along d, [1] depth, [2] width.
     const double depth = es.eigenvalues()[1];
     const double width = es.eigenvalues()[2];
+    if (width > depth) spread_l2r = es.eigenvectors().col(2);
     if (width > options_.torso_anisotropy * depth) {
       spread_axis = true;
       Vec3 n = orthogonal_unit(es.eigenvectors().col(1), d, cur_.b2f);
@@ -879,7 +883,7 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
       (!spread_axis || !options_.width_weak_only)) {
     Vec3 l2r;
     const Vec3 ref = init ? cur_.b2f : orthogonal_unit(prev_.b2f, d, cur_.b2f);
-    if (width_heading(d, d.cross(ref), &l2r)) {
+    if (width_heading(d, d.cross(ref), spread_l2r, &l2r)) {
       Vec3 n = unit_or(l2r.cross(d), cur_.b2f);
       if (n.dot(cur_.b2f) < 0) n = -n;
       cur_.b2f = n;
@@ -968,7 +972,49 @@ void section_axes(std::span<const double> psi, std::span<const double> widths, d
   }
 }
 
-bool Tracker::width_heading(const Vec3& d, const Vec3& ref, Vec3* l2r) {
+bool pick_section_axis(std::span<const double> axes, double ref, double spread, double max_turn,
+                       double mirror_margin, double* out) {
+  // Axes are lines: |cos| of the angle between two is their nearness.
+  double best_cos = -1;
+  double second_cos = -1;
+  double best_th = 0;
+  for (const double th : axes) {
+    const double c = std::abs(std::cos(th - ref));
+    if (c > best_cos) {
+      second_cos = best_cos;
+      best_cos = c;
+      best_th = th;
+    } else if (c > second_cos) {
+      second_cos = c;
+    }
+  }
+  if (best_cos < 0) return false;
+  if (spread >= 0 && axes.size() >= 2) {
+    // Of a mirror pair, the torso voxels' own widest spread, weak as it is
+    // where the widths are used, lies nearer the true axis: a candidate
+    // nearer the reference but not nearest the spread is the mirror
+    // (mb/06_14 at 64^3 turned its heading 90 degrees off over 40 frames).
+    double near_cos = -1;
+    double near_th = best_th;
+    for (const double th : axes) {
+      const double c = std::abs(std::cos(th - spread));
+      if (c > near_cos) {
+        near_cos = c;
+        near_th = th;
+      }
+    }
+    if (near_th != best_th) return false;
+  }
+  if (max_turn > 0 && best_cos < std::cos(max_turn)) return false;
+  if (second_cos >= 0 && mirror_margin > 0 &&
+      std::acos(std::min(1.0, second_cos)) - std::acos(std::min(1.0, best_cos)) < mirror_margin) {
+    return false;
+  }
+  *out = best_th;
+  return true;
+}
+
+bool Tracker::width_heading(const Vec3& d, const Vec3& ref, const Vec3& spread, Vec3* l2r) {
   // The chest slab of the hull (head removed), all of it: the silhouettes
   // bound the hull's section across each camera's line of sight.
   const double h = body_.stature;
@@ -1020,27 +1066,18 @@ bool Tracker::width_heading(const Vec3& d, const Vec3& ref, Vec3* l2r) {
   section_axes(std::span<const double>(psi.data(), m), std::span<const double>(w.data(), m),
                options_.torso_section_ratio, options_.width_near_best, axes_);
   // Of the candidates (two view directions leave a mirror pair), the one
-  // whose axis is nearest the reference's.
+  // whose axis is nearest the reference's, when the gates allow it.
   const Vec3 rf = unit_or(ref - ref.dot(d) * d, e1);
-  double best_cos = -1;
-  double second_cos = -1;
-  double best_th = 0;
-  for (const double th : axes_) {
-    const Vec3 u = std::cos(th) * e1 + std::sin(th) * e2;
-    const double c = std::abs(u.dot(rf));
-    if (c > best_cos) {
-      second_cos = best_cos;
-      best_cos = c;
-      best_th = th;
-    } else if (c > second_cos) {
-      second_cos = c;
-    }
+  const double ref_th = std::atan2(rf.dot(e2), rf.dot(e1));
+  double spread_th = -1;
+  if (options_.width_spread_check && spread.squaredNorm() > 0) {
+    const Vec3 sp = unit_or(spread - spread.dot(d) * d, e1);
+    spread_th = std::atan2(sp.dot(e2), sp.dot(e1));
+    if (spread_th < 0) spread_th += 3.14159265358979;
   }
-  if (best_cos < 0) return false;
-  if (options_.width_max_turn > 0 && best_cos < std::cos(options_.width_max_turn)) return false;
-  if (second_cos >= 0 && options_.width_mirror_margin > 0 &&
-      std::acos(std::min(1.0, second_cos)) - std::acos(std::min(1.0, best_cos)) <
-          options_.width_mirror_margin) {
+  double best_th = 0;
+  if (!pick_section_axis(axes_, ref_th, spread_th, options_.width_max_turn,
+                         options_.width_mirror_margin, &best_th)) {
     return false;
   }
   // Near a line of sight (or across one) the widths barely change with

@@ -227,6 +227,10 @@ struct TrackerOptions {
   double width_max_turn = 0.35;
   double width_mirror_margin = 0.17;
   double width_near_best = 0.3;
+  // - and, of several candidates, only the one nearest the torso voxels'
+  //   own widest spread across the axis (weak as it is there: a candidate
+  //   nearer the reference but not the spread is the mirror).
+  bool width_spread_check = true;
   // rad: D_b2f turning more than this between frames is a wrong sign or a
   // bad fit (a body turns at most a few degrees per frame): the turned-back
   // direction is taken if it is within the step, else the previous one.
@@ -364,6 +368,15 @@ struct TrackerInput {
 void section_axes(std::span<const double> psi, std::span<const double> widths, double depth_ratio,
                   double near_best, std::vector<double>& out);
 
+// Of section_axes' candidate axes (angles in the section's plane, lines:
+// modulo pi), the one nearest a reference axis at angle ref: only within
+// max_turn of it (rad; 0 = any), only if the next candidate is farther from
+// it by mirror_margin (rad), and, when spread >= 0 (the angle of the torso
+// voxels' widest spread), only if it is also the candidate nearest that.
+// False when none is taken.
+bool pick_section_axis(std::span<const double> axes, double ref, double spread, double max_turn,
+                       double mirror_margin, double* out);
+
 enum class HandsCase { kNone, kTwoDistinct, kTwoColliding, kJoined, kOne };
 std::string_view to_string(HandsCase c);
 
@@ -457,7 +470,9 @@ class Tracker {
   bool fit_torso(bool init, PoseResult& out);
   // D_l2r from the chest's widths across the cameras' lines of sight
   // (torso_width_heading); false when they do not place it.
-  bool width_heading(const Eigen::Vector3d& d, const Eigen::Vector3d& ref, Eigen::Vector3d* l2r);
+  // spread: the torso voxels' widest direction across d (zero: none).
+  bool width_heading(const Eigen::Vector3d& d, const Eigen::Vector3d& ref,
+                     const Eigen::Vector3d& spread, Eigen::Vector3d* l2r);
   Eigen::Vector3d face_direction(const Eigen::Vector3d& face_c, const Eigen::Vector3d& head_c,
                                  const Eigen::Vector3d& axis, const Eigen::Vector3d& ref) const;
   bool fit_hands(bool init, PoseResult& out);

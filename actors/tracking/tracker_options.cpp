@@ -65,6 +65,7 @@ constexpr Named kFields[] = {
     {"width_max_turn", &TrackerOptions::width_max_turn},
     {"width_mirror_margin", &TrackerOptions::width_mirror_margin},
     {"width_near_best", &TrackerOptions::width_near_best},
+    {"width_spread_check", &TrackerOptions::width_spread_check},
     {"collide_continuity_margin", &TrackerOptions::collide_continuity_margin},
     {"init_collide_apart_ratio", &TrackerOptions::init_collide_apart_ratio},
     {"init_min_skin_component", &TrackerOptions::init_min_skin_component},
