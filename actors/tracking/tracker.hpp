@@ -225,7 +225,7 @@ struct TrackerOptions {
   double width_min_off = 0.17;
   bool width_weak_only = true;
   double width_max_turn = 0.35;
-  double width_mirror_margin = 0.17;
+  double width_mirror_margin = 0.1;
   double width_near_best = 0.3;
   // - and, of several candidates, only the one nearest the torso voxels'
   //   own widest spread across the axis (weak as it is there: a candidate
