@@ -9,6 +9,7 @@
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace hullcap {
 namespace {
@@ -972,8 +973,8 @@ void section_axes(std::span<const double> psi, std::span<const double> widths, d
   }
 }
 
-bool pick_section_axis(std::span<const double> axes, double ref, double spread, double max_turn,
-                       double mirror_margin, double* out) {
+bool pick_section_axis(std::span<const double> axes, double ref, std::optional<double> spread,
+                       double max_turn, double mirror_margin, double* out) {
   // Axes are lines: |cos| of the angle between two is their nearness.
   double best_cos = -1;
   double second_cos = -1;
@@ -989,7 +990,7 @@ bool pick_section_axis(std::span<const double> axes, double ref, double spread, 
     }
   }
   if (best_cos < 0) return false;
-  if (spread >= 0 && axes.size() >= 2) {
+  if (spread && axes.size() >= 2) {
     // Of a mirror pair, the torso voxels' own widest spread, weak as it is
     // where the widths are used, lies nearer the true axis: a candidate
     // nearer the reference but not nearest the spread is the mirror
@@ -997,7 +998,7 @@ bool pick_section_axis(std::span<const double> axes, double ref, double spread, 
     double near_cos = -1;
     double near_th = best_th;
     for (const double th : axes) {
-      const double c = std::abs(std::cos(th - spread));
+      const double c = std::abs(std::cos(th - *spread));
       if (c > near_cos) {
         near_cos = c;
         near_th = th;
@@ -1069,11 +1070,10 @@ bool Tracker::width_heading(const Vec3& d, const Vec3& ref, const Vec3& spread, 
   // whose axis is nearest the reference's, when the gates allow it.
   const Vec3 rf = unit_or(ref - ref.dot(d) * d, e1);
   const double ref_th = std::atan2(rf.dot(e2), rf.dot(e1));
-  double spread_th = -1;
+  // The spread lies across d already (the torso covariance is taken there).
+  std::optional<double> spread_th;
   if (options_.width_spread_check && spread.squaredNorm() > 0) {
-    const Vec3 sp = unit_or(spread - spread.dot(d) * d, e1);
-    spread_th = std::atan2(sp.dot(e2), sp.dot(e1));
-    if (spread_th < 0) spread_th += 3.14159265358979;
+    spread_th = std::atan2(spread.dot(e2), spread.dot(e1));
   }
   double best_th = 0;
   if (!pick_section_axis(axes_, ref_th, spread_th, options_.width_max_turn,

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -371,11 +372,11 @@ void section_axes(std::span<const double> psi, std::span<const double> widths, d
 // Of section_axes' candidate axes (angles in the section's plane, lines:
 // modulo pi), the one nearest a reference axis at angle ref: only within
 // max_turn of it (rad; 0 = any), only if the next candidate is farther from
-// it by mirror_margin (rad), and, when spread >= 0 (the angle of the torso
+// it by mirror_margin (rad), and, given spread (the angle of the torso
 // voxels' widest spread), only if it is also the candidate nearest that.
 // False when none is taken.
-bool pick_section_axis(std::span<const double> axes, double ref, double spread, double max_turn,
-                       double mirror_margin, double* out);
+bool pick_section_axis(std::span<const double> axes, double ref, std::optional<double> spread,
+                       double max_turn, double mirror_margin, double* out);
 
 enum class HandsCase { kNone, kTwoDistinct, kTwoColliding, kJoined, kOne };
 std::string_view to_string(HandsCase c);

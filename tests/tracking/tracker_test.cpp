@@ -1452,17 +1452,17 @@ constexpr double kDeg = kPi / 180;
 TEST(PickSectionAxis, TakesTheCandidateNearestTheReferenceAsALine) {
   const std::vector<double> axes{49 * kDeg, 131 * kDeg};
   double th = -1;
-  ASSERT_TRUE(pick_section_axis(axes, 80 * kDeg, -1, 0, 0.17, &th));
+  ASSERT_TRUE(pick_section_axis(axes, 80 * kDeg, std::nullopt, 0, 0.17, &th));
   EXPECT_NEAR(th, 49 * kDeg, 1e-12);
   // An axis is a line: the reference turned half-way round picks the same.
   th = -1;
-  ASSERT_TRUE(pick_section_axis(axes, 260 * kDeg, -1, 0, 0.17, &th));
+  ASSERT_TRUE(pick_section_axis(axes, 260 * kDeg, std::nullopt, 0, 0.17, &th));
   EXPECT_NEAR(th, 49 * kDeg, 1e-12);
   // Beyond max_turn of the reference (31 degrees against 20): none.
-  EXPECT_FALSE(pick_section_axis(axes, 80 * kDeg, -1, 20 * kDeg, 0.17, &th));
+  EXPECT_FALSE(pick_section_axis(axes, 80 * kDeg, std::nullopt, 20 * kDeg, 0.17, &th));
   // The mirror within mirror_margin of as near (36 against 46 degrees; 12 asked): none.
-  EXPECT_FALSE(pick_section_axis(axes, 85 * kDeg, -1, 0, 12 * kDeg, &th));
-  EXPECT_FALSE(pick_section_axis(std::vector<double>{}, 0, -1, 0, 0.17, &th));
+  EXPECT_FALSE(pick_section_axis(axes, 85 * kDeg, std::nullopt, 0, 12 * kDeg, &th));
+  EXPECT_FALSE(pick_section_axis(std::vector<double>{}, 0, std::nullopt, 0, 0.17, &th));
 }
 
 TEST(PickSectionAxis, RefusesACandidateTheTorsosSpreadDoesNotBack) {
