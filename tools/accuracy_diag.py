@@ -76,6 +76,8 @@ def cmd_run(a):
             cmd += ["--tracker-set", s]
         if a.log:
             cmd.append("--tracker-log")
+        if a.no_body_pass:
+            cmd.append("--no-body-pass")
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode:
             sys.exit(f"{' '.join(cmd)} failed:\n{r.stderr[-2000:]}")
@@ -262,6 +264,8 @@ def main():
     r.add_argument("--set", action="append", default=[], help="tracker option name=value")
     r.add_argument("--log", action="store_true", help="also write tracker.jsonl")
     r.add_argument("--jobs", type=int, default=2)
+    r.add_argument("--no-body-pass", action="store_true",
+                   help="replay without the body pass (poses as a live run's)")
     r.add_argument("--clip-set", choices=["report", "held-out"], default="report")
     r.add_argument("--rig-yaw", type=float, default=0.0,
                    help="degrees the rig is turned (hullcap studio --rig-yaw); takes WORK/*_yaw<deg>")

@@ -77,12 +77,17 @@ def main():
                     help="the clips again, clean, on other rigs: CAMERAS@YAW, the yaw in degrees "
                          "(`hullcap studio --cameras N --rig-yaw YAW`); '' = none")
     ap.add_argument("--rig-grids", default="128", help="grids for the other rigs")
+    ap.add_argument("--no-single-pass", dest="single_pass", action="store_false",
+                    help="skip the replays without the body pass (hullcap run --no-body-pass)")
     a = ap.parse_args()
     clips = a.only.split(",") if a.only else CLIPS
     grids = [int(g) for g in a.grids.split(",")]
     noises = [float(n) for n in a.noise.split(",")]
     frames = int(a.seconds * 30)
     rows = measure(a, clips, grids, noises, frames)
+    # The same replays without the body pass: what a live run of these takes gives.
+    live_rows = (measure(a, clips, grids, noises, frames, extra=["--no-body-pass"],
+                         suffix="_single") if a.single_pass else [])
     ho_grids = [int(g) for g in a.held_out_grids.split(",") if g]
     ho_rows = measure(a, held_out(a.clips), ho_grids, noises, frames) if ho_grids and not a.only else []
     rig_grids = [int(g) for g in a.rig_grids.split(",") if g]
@@ -90,7 +95,7 @@ def main():
     for spec in (r for r in a.rigs.split(",") if r):
         cams, _, yaw = spec.partition("@")
         rig_rows += measure(a, clips, rig_grids, [0.0], frames, float(yaw or 0), int(cams))
-    write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows, rig_grids)
+    write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows, rig_grids, live_rows)
     print(f"wrote {a.out}")
 
 
@@ -100,7 +105,7 @@ def take_name(clip, noise, yaw=0.0, cameras=4):
             (f"_c{cameras}" if cameras != 4 else ""))
 
 
-def measure(a, clips, grids, noises, frames, yaw=0.0, cameras=4):
+def measure(a, clips, grids, noises, frames, yaw=0.0, cameras=4, extra=(), suffix=""):
     rows = []
     for clip in clips:
         bvh = os.path.join(a.clips, clip)
@@ -116,10 +121,10 @@ def measure(a, clips, grids, noises, frames, yaw=0.0, cameras=4):
                 if run(studio + ["--frames", str(frames)], quiet=True) is None and run(studio) is None:
                     continue
             for grid in grids:
-                out = take + f"_g{grid}"
+                out = take + f"_g{grid}{suffix}"
                 t0 = time.time()
                 stdout = run([a.hullcap, "run", "--take", take, "--out", out, "--grid", str(grid),
-                              "--no-progress"])
+                              "--no-progress", *extra])
                 if stdout is None:
                     continue
                 js = os.path.join(out, "eval.json")
@@ -215,12 +220,44 @@ def write_rigs(f, rows, rig_rows, rig_grids):
             f.write(f"| {clip} | " + " | ".join(cells) + " |\n")
 
 
-def write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows=(), rig_grids=()):
+def write_single_pass(f, rows, live_rows, grids, noises):
+    f.write("\n## Single pass (as a live run)\n\n"
+            "`hullcap run --take` first replays a take's opening frames to measure the performer "
+            "(the body pass: stature, shoulders, arm and leg lengths, crotch over a track's refine "
+            "frames), then replays the whole take with that body from each track's first frame. "
+            "A live run cannot look ahead: its tracks start from the fixed ratios and measure "
+            "the body over their first 30 frames. These are the report's clips replayed that way "
+            "(`hullcap run --no-body-pass`), beside the figures above.\n\n"
+            "| grid | noise | clips | MPJPE mm, single pass | PCK@100 | longest loss s | "
+            "MPJPE mm, with the body pass |\n|---|---|---|---|---|---|---|\n")
+    for grid in grids:
+        for noise in noises:
+            sel = [r for r in live_rows if r["grid"] == grid and r["noise"] == noise]
+            both = [r for r in rows if r["grid"] == grid and r["noise"] == noise]
+            cells, two = summary_cells(sel), summary_cells(both)
+            if cells and two:
+                mp = sum(r["eval"]["mpjpe_mm"] for r in two[1]) / len(two[1])
+                f.write(f"| {grid} | {noise:g} | {cells[0]} | {mp:.1f} |\n")
+    f.write("\nPer clip (MPJPE mm, single pass → with the body pass):\n\n"
+            "| clip | " + " | ".join(f"{g}³ n{n:g}" for g in grids for n in noises) + " |\n"
+            "|---|" + "---|" * (len(grids) * len(noises)) + "\n")
+    for clip in dict.fromkeys(r["clip"] for r in live_rows):
+        cells = []
+        for g in grids:
+            for n in noises:
+                m = [r for r in live_rows if (r["clip"], r["grid"], r["noise"]) == (clip, g, n)]
+                b = [r for r in rows if (r["clip"], r["grid"], r["noise"]) == (clip, g, n)]
+                cells.append(f"{m[0]['eval']['mpjpe_mm']:.1f} → {b[0]['eval']['mpjpe_mm']:.1f}"
+                             if m and b else "–")
+        f.write(f"| {clip} | " + " | ".join(cells) + " |\n")
+
+
+def write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows=(), rig_grids=(), live_rows=()):
     with open(a.out, "w") as f:
         f.write("# Accuracy against the studio's truth\n\n")
         f.write(f"Generated by `tools/accuracy_report.py` ({time.strftime('%Y-%m-%d')}): each clip "
                 f"rendered by `hullcap studio` ({a.seconds:g} s at 30 fps incl. 1 s warm-up, or the whole clip if shorter, 4 cameras, "
-                "640x480, JPEG q95), replayed by `hullcap run --take`, scored by `hullcap eval`. "
+                "640x480, JPEG q95), replayed by `hullcap run --take` (with its body pass; single-pass figures below), scored by `hullcap eval`. "
                 "MPJPE over frames with an estimate; PCK over all frames (a frame without an "
                 "estimate is a miss); lost = frames whose state is not `tracking`. Where the "
                 "paper's heuristics fail on these clips and what was changed: "
@@ -247,6 +284,8 @@ def write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows=(), rig_grids=()):
                 mean = sum(r["eval"]["mpjpe_mm"] for r in sel) / len(sel)
                 f.write(f"| **all** | " + " | ".join(f"{r['eval']['mpjpe_mm']:.0f}" for r in sel) +
                         f" | **{mean:.1f}** |\n")
+        if live_rows:
+            write_single_pass(f, rows, live_rows, grids, noises)
         if rig_rows:
             write_rigs(f, rows, rig_rows, rig_grids)
         if not ho_rows:

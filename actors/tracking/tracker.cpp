@@ -194,8 +194,17 @@ void Tracker::reset() {
   ever_tracked_ = false;
   frames_since_init_ = 0;
   have_measured_body_ = false;
+  known_body_ = false;
   filter_.reset();
   face_ = {};
+}
+
+void Tracker::set_known_body(const Anthropometry& body) {
+  if (!(body.stature > 0)) throw Error("tracker: a known body needs a stature > 0");
+  measured_body_ = body;
+  have_measured_body_ = true;
+  known_body_ = true;
+  frames_since_init_ = options_.refine_frames;
 }
 
 void Tracker::reserve(const GridSpec& grid) { labeler_.prepare(grid); }
@@ -2083,7 +2092,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
   out.state = ever_tracked_ ? TrackState::kLost : TrackState::kInit;
   bool ok = load(in, out);
   if (ok && !have_track_) {
-    warm_init_ = options_.warm_reinit && have_measured_body_ &&
+    warm_init_ = (options_.warm_reinit || known_body_) && have_measured_body_ &&
                  std::abs(stature_now_ - measured_body_.stature) < 0.05 * measured_body_.stature;
     if (stature_now_ < options_.min_stature || stature_now_ > options_.max_stature) {
       out.reason = "height out of range for the initialisation pose";
@@ -2119,6 +2128,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
         frames_since_init_ = 0;
         stature_sum_ = 0;
         have_measured_body_ = false;
+        known_body_ = false;
         shoulder_widths_.clear();
         shoulder_widths_hung_.clear();
         shoulder_tops_.clear();
@@ -2181,6 +2191,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
   }
   out.has_joints = ever_tracked_;
   out.body = body_;
+  out.body_frames = frames_since_init_;
   out.back_to_front = prev_.b2f;
   out.left_to_right = prev_.l2r;
   if (ever_tracked_) {

@@ -422,6 +422,9 @@ struct PoseResult {
                                // 3 = taken (two fits in a row agree: facing_recover)
   const char* reason = "";     // why the frame is init / lost (static string)
   Anthropometry body{};
+  // Refine frames the body has been measured over in this track (options'
+  // refine_frames once it is final, or from the start when it was known).
+  int body_frames = 0;
   Eigen::Vector3d back_to_front = Eigen::Vector3d::Zero();  // D_b2f
   Eigen::Vector3d left_to_right = Eigen::Vector3d::Zero();  // D_l2r (towards the subject's right)
 };
@@ -437,6 +440,11 @@ class Tracker {
   // Allocates the scratch for frames on grid now (start-up), so that the
   // first frame does not pay for it; optional, update() allocates if needed.
   void reserve(const GridSpec& grid);
+  // Starts tracks with this body (measured by an earlier pass over the same
+  // take) instead of measuring one over their refine frames: an
+  // initialisation whose height is within 5 % of the body's takes it as it
+  // is, as a warm re-initialisation does; any other measures its own.
+  void set_known_body(const Anthropometry& body);
   [[nodiscard]] const TrackerOptions& options() const { return options_; }
 
  private:
@@ -526,7 +534,8 @@ class Tracker {
   Anthropometry body_{};
   Anthropometry measured_body_{};  // body_ at the end of the last complete refine period
   bool have_measured_body_ = false;
-  bool warm_init_ = false;  // this initialisation keeps measured_body_ (warm_reinit)
+  bool warm_init_ = false;   // this initialisation keeps measured_body_ (warm_reinit)
+  bool known_body_ = false;  // measured_body_ came from set_known_body()
   bool have_track_ = false;
   bool ever_tracked_ = false;
   int frames_since_init_ = 0;

@@ -260,6 +260,11 @@ PoseFrame CaptureChain::track(const SetsFrame& in) {
   return out;
 }
 
+void CaptureChain::restart_tracking(const Anthropometry* known) {
+  tracker_.reset();
+  if (known != nullptr) tracker_.set_known_body(*known);
+}
+
 flow::Stage<PoseFrame> CaptureChain::wire(flow::Stage<CameraFrames>& frames) {
   const int n = options_.parallel_frames;
   auto masks = frames.parallel("segment", n, [this](const CameraFrames& f) { return segment(f); });

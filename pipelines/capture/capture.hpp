@@ -149,6 +149,10 @@ class CaptureChain {
   HullFrame carve(const MaskFrame& in);
   SetsFrame visibility(const HullFrame& in);
   PoseFrame track(const SetsFrame& in);
+  // Forgets the track (the next frame initialises again), and starts the
+  // tracks with `known` when given (Tracker::set_known_body). Only between
+  // runs of a pipeline wired from this chain.
+  void restart_tracking(const Anthropometry* known = nullptr);
 
   [[nodiscard]] const std::string& carver_name() const { return carver_name_; }
   [[nodiscard]] const std::string& visibility_name() const { return visibility_name_; }

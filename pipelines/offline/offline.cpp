@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <fstream>
 #include <thread>
 
@@ -145,6 +146,71 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
   popts.trace.max_records = options.trace_frames;
   popts.trace.cpu_time = true;  // stages of milliseconds: the clock reads are noise
   popts.threads = options.threads;
+
+  // Feeds the frames to a pipeline wired from the chain, until the last one
+  // or until stop is set; returns the process's CPU seconds meanwhile.
+  const auto replay = [&](flow::Pipeline& pipe, flow::Feed<CameraFrames> feed,
+                          const std::atomic<bool>* stop) {
+    const double cpu0 = process_cpu_seconds();
+    pipe.start();
+    std::exception_ptr producer_error;
+    std::thread producer([&] {
+      try {
+        std::vector<cv::Mat> row;
+        for (int i = 0; i < count && (stop == nullptr || !stop->load()); ++i) {
+          CameraFrames f;
+          f.frame = first + i;
+          f.t = f.frame / fps;
+          f.count = cameras;
+          if (options.stream) {
+            row.clear();  // fresh buffers: the previous frame's images are still in flight
+            input.read(first + i, row);
+          }
+          const auto& images = options.stream ? row : decoded[static_cast<std::size_t>(i)];
+          for (int c = 0; c < cameras; ++c) {
+            f.images[static_cast<std::size_t>(c)] = images[static_cast<std::size_t>(c)];
+          }
+          if (feed.push(static_cast<std::uint64_t>(f.frame), monotonic_ns(), std::move(f)) ==
+              flow::PushResult::kStopped) {
+            break;
+          }
+        }
+      } catch (...) {
+        producer_error = std::current_exception();
+      }
+      pipe.stop();
+    });
+    producer.join();
+    pipe.wait();
+    const double cpu = process_cpu_seconds() - cpu0;
+    if (producer_error) std::rethrow_exception(producer_error);
+    return cpu;
+  };
+
+  // The body pass: the frames up to the first track whose body is measured
+  // over all its refine frames (or the whole take, keeping the body measured
+  // over the most frames), so that the replay below starts every track with
+  // it rather than with the fixed ratios.
+  if (options.body_pass) {
+    flow::Pipeline pipe(popts);
+    auto [feed, frames] = pipe.source<CameraFrames>("take");
+    auto poses = chain.wire(frames);
+    std::atomic<bool> stop{false};
+    const int full = capture.tracking.refine_frames;
+    poses.sink("body", [&](const flow::FrameStatus&, const PoseFrame* p) {
+      ++result.body_pass_frames;
+      if (p == nullptr || p->pose.state != TrackState::kTracking) return;
+      if (p->pose.body_frames > result.body_frames) {
+        result.body_frames = p->pose.body_frames;
+        result.body = p->pose.body;
+      }
+      if (result.body_frames >= full) stop.store(true);
+    });
+    result.body_pass_cpu_s = replay(pipe, feed, &stop);
+    result.body_pass_s = pipe.summary().seconds;
+    if (result.body_frames > 0) chain.restart_tracking(&*result.body);
+  }
+
   flow::Pipeline pipe(popts);
   auto [feed, frames] = pipe.source<CameraFrames>("take");
   auto poses = chain.wire(frames);
@@ -185,39 +251,7 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
     if (options.progress) options.progress(done, count);
   });
 
-  const double cpu0 = process_cpu_seconds();
-  pipe.start();
-  std::exception_ptr producer_error;
-  std::thread producer([&] {
-    try {
-      std::vector<cv::Mat> row;
-      for (int i = 0; i < count; ++i) {
-        CameraFrames f;
-        f.frame = first + i;
-        f.t = f.frame / fps;
-        f.count = cameras;
-        if (options.stream) {
-          row.clear();  // fresh buffers: the previous frame's images are still in flight
-          input.read(first + i, row);
-        }
-        const auto& images = options.stream ? row : decoded[static_cast<std::size_t>(i)];
-        for (int c = 0; c < cameras; ++c) {
-          f.images[static_cast<std::size_t>(c)] = images[static_cast<std::size_t>(c)];
-        }
-        if (feed.push(static_cast<std::uint64_t>(f.frame), monotonic_ns(), std::move(f)) ==
-            flow::PushResult::kStopped) {
-          break;
-        }
-      }
-    } catch (...) {
-      producer_error = std::current_exception();
-    }
-    pipe.stop();
-  });
-  producer.join();
-  pipe.wait();
-  result.cpu_s = process_cpu_seconds() - cpu0;
-  if (producer_error) std::rethrow_exception(producer_error);
+  result.cpu_s = replay(pipe, feed, nullptr);
   poses_file.close();
   if (!poses_file)
     throw Error(fmt::format("{}: write failed", (options.out / "poses.jsonl").string()));
@@ -225,7 +259,10 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
   result.summary = pipe.summary();
   result.frames = done;
   result.pipeline_s = result.summary.seconds;
-  result.fps = result.summary.fps;
+  // Poses per second of the whole work: the body pass's frames count as cost.
+  result.fps = result.pipeline_s + result.body_pass_s > 0
+                   ? done / (result.pipeline_s + result.body_pass_s)
+                   : result.summary.fps;
 
   {
     std::ofstream trace_file = open_out(options.out / "trace.json");
@@ -249,6 +286,28 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
                        {"failed", result.failed_frames}};
   summary["latency"] = to_json(result.summary);
   summary["cpu"] = cpu_json(result.summary, result.cpu_s, result.frames);
+  if (options.body_pass) {
+    nlohmann::ordered_json bp;
+    bp["frames"] = result.body_pass_frames;
+    bp["seconds"] = result.body_pass_s;
+    bp["cpu_s"] = result.body_pass_cpu_s;
+    bp["body_frames"] = result.body_frames;
+    if (result.body) {
+      const Anthropometry& b = *result.body;
+      bp["body"] = {{"stature", b.stature},
+                    {"shoulder_half_width", b.shoulder_half_width},
+                    {"shoulder_drop", b.shoulder_drop},
+                    {"arm", b.arm},
+                    {"hand_to_elbow", b.hand_to_elbow},
+                    {"thigh", b.thigh},
+                    {"calf", b.calf},
+                    {"pelvis_drop", b.pelvis_drop},
+                    {"crotch_drop", b.crotch_drop}};
+    } else {
+      bp["body"] = nullptr;
+    }
+    summary["body_pass"] = bp;
+  }
 
   if (!input.truth.empty()) {
     std::vector<TruthRecord> window(input.truth.begin() + first,

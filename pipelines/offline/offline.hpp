@@ -47,6 +47,11 @@ struct OfflineOptions {
   // Also write OUT/tracker.jsonl: per frame the tracker's state, why it is
   // not tracking, the hands case, D_b2f / D_l2r and the body dimensions.
   bool tracker_log = false;
+  // Replay the take's first frames once beforehand to measure the
+  // performer's body (Tracker::set_known_body), so that every track of the
+  // replay starts with it instead of the fixed ratios of its refine frames.
+  // The live pipeline cannot look ahead: off, poses match a live run's.
+  bool body_pass = true;
   // Called after each frame reaches the sink (from the sink's thread).
   std::function<void(int done, int total)> progress;
   void check() const;
@@ -62,6 +67,13 @@ struct OfflineResult {
   std::optional<EvalReport> eval;  // when the take has truth.jsonl
   int tracking_frames = 0, lost_frames = 0, init_frames = 0, failed_frames = 0;
   std::string carver, visibility;
+  // The body pass (body_pass): frames it replayed, its wall and CPU seconds,
+  // and the body it measured (over body_frames refine frames; none if no
+  // frame was tracked).
+  int body_pass_frames = 0;
+  double body_pass_s = 0, body_pass_cpu_s = 0;
+  int body_frames = 0;
+  std::optional<Anthropometry> body;
 };
 
 // Throws hullcap::Error for a bad input or output folder.

@@ -4,6 +4,7 @@
 #include "runtime/motion/motion.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include <filesystem>
@@ -70,6 +71,50 @@ TEST(OfflinePipeline, WritesOnePoseLinePerFrameAndIsDeterministic) {
   opt2.stream = true;
   (void)run_offline(input, opt2);
   EXPECT_EQ(slurp(opt.out / "poses.jsonl"), slurp(opt2.out / "poses.jsonl"));
+}
+
+TEST(OfflinePipeline, BodyPassStartsTheReplayWithTheMeasuredBody) {
+  const StudioSource studio = small_studio(40);
+  const ReplayInput input = replay_from_studio(studio, "studio:test");
+  OfflineOptions opt;
+  opt.capture = small_capture();
+  opt.capture.tracking.refine_frames = 10;
+  opt.out = temp_dir("body");
+  opt.tracker_log = true;
+  const OfflineResult r = run_offline(input, opt);
+  ASSERT_GT(r.tracking_frames, 12) << "the clip's start is tracked";
+  ASSERT_EQ(r.body_frames, 10);
+  ASSERT_TRUE(r.body.has_value());
+  EXPECT_GT(r.body_pass_frames, 10);
+  EXPECT_LE(r.body_pass_frames, 40);
+  // The replay's first tracked frame already has that body.
+  std::ifstream log(opt.out / "tracker.jsonl");
+  std::string line;
+  nlohmann::json first;
+  while (std::getline(log, line)) {
+    const auto j = nlohmann::json::parse(line);
+    if (j.value("state", "") == "tracking") {
+      first = j;
+      break;
+    }
+  }
+  ASSERT_FALSE(first.is_null());
+  EXPECT_TRUE(first["warm_init"].get<bool>());
+  EXPECT_NEAR(first["stature"].get<double>(), r.body->stature, 1e-4);
+  EXPECT_NEAR(first["shoulder_half"].get<double>(), r.body->shoulder_half_width, 1e-4);
+  EXPECT_NEAR(first["arm"].get<double>(), r.body->arm, 1e-4);
+  const auto summary = nlohmann::json::parse(slurp(opt.out / "summary.json"));
+  EXPECT_EQ(summary["body_pass"]["body_frames"].get<int>(), 10);
+  EXPECT_NEAR(summary["body_pass"]["body"]["arm"].get<double>(), r.body->arm, 1e-9);
+
+  // Off: the replay measures as a live run does, from the fixed ratios.
+  OfflineOptions off = opt;
+  off.body_pass = false;
+  off.out = temp_dir("nobody");
+  const OfflineResult n = run_offline(input, off);
+  EXPECT_EQ(n.body_pass_frames, 0);
+  EXPECT_FALSE(n.body.has_value());
+  EXPECT_FALSE(nlohmann::json::parse(slurp(off.out / "summary.json")).contains("body_pass"));
 }
 
 TEST(OfflinePipeline, StageFailureIsContainedAndRecorded) {

@@ -773,6 +773,50 @@ PuppetParams stepping_legs_apart(int i) {
   return p;
 }
 
+TEST(Tracker, StartsWithAKnownBodyFromAnEarlierPass) {
+  // A body measured over a whole refine period (legs apart: the crotch is
+  // seen), handed to a fresh tracker of the same frames: its first frame
+  // already has the measured pelvis, where the measuring tracker's first
+  // frame still had the fixed ratio (set 8 cm low here).
+  const GridSpec g = GridSpec::default_volume(128);
+  TrackerOptions o = fixed_legs();
+  o.pelvis_ratio += 0.05;
+  Tracker measuring(o);
+  std::vector<BodyPose> truth;
+  const auto rm = run(measuring, g, 31, stepping_legs_apart, &truth);
+  const PoseResult& done = rm.back();
+  ASSERT_EQ(done.state, TrackState::kTracking) << describe(done, truth.back());
+  ASSERT_EQ(done.body_frames, TrackerOptions{}.refine_frames);
+  ASSERT_GT(done.body.crotch_drop, 0);
+  EXPECT_LT(rm.front().body_frames, done.body_frames);
+
+  Tracker known(o);
+  known.set_known_body(done.body);
+  const auto rk = run(known, g, 3, stepping_legs_apart);
+  ASSERT_EQ(rk.front().state, TrackState::kTracking) << rk.front().reason;
+  EXPECT_TRUE(rk.front().warm_init);
+  EXPECT_EQ(rk.front().body_frames, done.body_frames);
+  EXPECT_EQ(rk.front().body.crotch_drop, done.body.crotch_drop);
+  EXPECT_EQ(rk.back().body.pelvis_drop, done.body.pelvis_drop);  // kept, not refined
+  const double pelvis_known = joint_error(rk.front(), truth.front(), idx(Joint::kPelvis));
+  const double pelvis_fixed = joint_error(rm.front(), truth.front(), idx(Joint::kPelvis));
+  EXPECT_LT(pelvis_known, 0.06) << describe(rk.front(), truth.front());
+  EXPECT_LT(pelvis_known, pelvis_fixed - 0.03);
+
+  // A body of another height is someone else's: the track measures its own.
+  Anthropometry taller = done.body;
+  taller.stature *= 1.1;
+  Tracker other(o);
+  other.set_known_body(taller);
+  const auto ro = run(other, g, 2, stepping_legs_apart);
+  ASSERT_EQ(ro.front().state, TrackState::kTracking) << ro.front().reason;
+  EXPECT_FALSE(ro.front().warm_init);
+  EXPECT_LT(ro.back().body_frames, done.body_frames);
+  EXPECT_NEAR(ro.front().body.stature, done.body.stature, 0.02);
+
+  EXPECT_THROW(other.set_known_body(Anthropometry{}), Error);
+}
+
 TEST(Tracker, MeasuresTheCrotchAndPlacesThePelvisFromIt) {
   // Legs apart: the gap between them is seen below the torso, and the
   // pelvis and hips follow it rather than the fixed ratio from B.

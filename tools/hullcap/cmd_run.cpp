@@ -35,6 +35,7 @@ struct RunArgs {
   bool filter = false;
   std::vector<std::string> tracker_sets;
   bool tracker_log = false;
+  bool body_pass = true;
 };
 
 // Per stage: wall latency percentiles and, when measured, the mean CPU time
@@ -128,6 +129,9 @@ HULLCAP_COMMAND(
       app.add_option("--tracker-set", a->tracker_sets,
                      "tracker option name=value (ratios of the standing height; see "
                      "actors/tracking/README.md), repeatable");
+      app.add_flag("!--no-body-pass", a->body_pass,
+                   "offline: no pass over the first frames to measure the body beforehand "
+                   "(poses as a live run's)");
       app.add_flag("--tracker-log", a->tracker_log,
                    "also write OUT/tracker.jsonl (per-frame tracker diagnostics)");
       return [a] {
@@ -149,6 +153,7 @@ HULLCAP_COMMAND(
         opt.threads = a->threads;
         opt.frames = a->frames;
         opt.tracker_log = a->tracker_log;
+        opt.body_pass = a->body_pass;
         opt.capture = capture;
         if (bar) opt.progress = progress_bar;
         BuiltinStudio studio;
@@ -168,6 +173,10 @@ HULLCAP_COMMAND(
                     r.init_frames, r.lost_frames, r.failed_frames);
         print_stages(r.summary);
         print_cpu(r.cpu_s, r.frames, r.pipeline_s);
+        if (opt.body_pass) {
+          std::printf("body pass: %d frames, %.2f s, body measured over %d refine frames\n",
+                      r.body_pass_frames, r.body_pass_s, r.body_frames);
+        }
         if (r.eval) {
           std::printf("mpjpe_mm=%.1f pck100=%.4f (hullcap eval for the per-joint table)\n",
                       r.eval->mpjpe_mm, r.eval->pck100);
