@@ -921,7 +921,10 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
         out.facing_fix = 3;
         const double front = cur_.face_offset.dot(cur_.b2f);
         const double margin = options_.face_sign_margin * body_.head_radius;
-        if (margin > 0 && std::abs(front) > margin ? front < 0 : a < 0) cur_.b2f = -cur_.b2f;
+        const bool by_face = margin > 0 && std::abs(front) > margin;
+        if (by_face ? front < 0 : (options_.recover_sign_from_held ? c < 0 : a < 0)) {
+          cur_.b2f = -cur_.b2f;
+        }
       } else {
         out.facing_fix = -c >= lim ? 1 : 2;
         cur_.b2f_fit = cur_.b2f;

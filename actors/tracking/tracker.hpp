@@ -242,6 +242,11 @@ struct TrackerOptions {
   // turn (a spin) outruns the held direction, and holding it would keep
   // the facing and the hands' sides stale for the rest of the turn.
   bool facing_recover = true;
+  // ... with the sign, when the face does not tell it, of the smaller turn
+  // from the held direction rather than that of the last held fit (whose
+  // sign was read from the stale direction, across the right angle when
+  // the turn nears it: held-out mb/05_06's spin).
+  bool recover_sign_from_held = true;
   // ... but not a fit within recover_perp (rad) of a right angle to the held
   // direction while the torso's spread is weak (its variance ratio under
   // torso_anisotropy): a near-square section's depth and width axes swap,

@@ -88,6 +88,7 @@ constexpr Named kFields[] = {
     {"torso_anisotropy", &TrackerOptions::torso_anisotropy},
     {"facing_max_step", &TrackerOptions::facing_max_step},
     {"facing_recover", &TrackerOptions::facing_recover},
+    {"recover_sign_from_held", &TrackerOptions::recover_sign_from_held},
     {"recover_perp", &TrackerOptions::recover_perp},
     {"warm_reinit", &TrackerOptions::warm_reinit},
     {"second_body_ratio", &TrackerOptions::second_body_ratio},

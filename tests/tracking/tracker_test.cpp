@@ -477,6 +477,41 @@ TEST(Tracker, TakesTheFacingsSignFromTheFaceAfterATurnPastARightAngle) {
       << to_string(rp.back().state) << " " << facing_error(rp.back());
 }
 
+TEST(Tracker, TakesTheSmallerTurnsSignAfterATurnWhenTheFaceDoesNotTell) {
+  // A sudden 86 degree turn with the face's side of the head not used
+  // (face_sign_margin 0, as when the face is not seen): the facing taken
+  // again (facing_recover) gets the sign of the smaller turn from the held
+  // direction (recover_sign_from_held); the last held fit's sign, read
+  // across the right angle, faces backwards.
+  const GridSpec g = GridSpec::default_volume(128);
+  constexpr double kTurn = 1.5;
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.yaw = i < 15 ? 0.0 : kTurn;
+    p.arm_abduction = {0.5, 0.5};
+    return p;
+  };
+  const auto facing_error = [](const PoseResult& r) {
+    const Eigen::Vector3d want(std::cos(kTurn), std::sin(kTurn), 0);
+    return std::acos(std::clamp(r.back_to_front.dot(want), -1.0, 1.0));
+  };
+  TrackerOptions o = fixed_legs();
+  o.face_sign_margin = 0;
+  Tracker tracker(o);
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 25, script, &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  EXPECT_EQ(rs[15].facing_fix, 2);
+  EXPECT_EQ(rs[16].facing_fix, 3);
+  EXPECT_LT(facing_error(rs.back()), 0.15);
+  EXPECT_TRUE(sides_kept(rs.back(), truth.back())) << describe(rs.back(), truth.back());
+  o.recover_sign_from_held = false;
+  Tracker by_fit(o);
+  const auto rf = run(by_fit, g, 25, script);
+  EXPECT_TRUE(rf.back().state != TrackState::kTracking || facing_error(rf.back()) > 2.5)
+      << to_string(rf.back().state) << " " << facing_error(rf.back());
+}
+
 TEST(Tracker, FindsTheElbowsOfBentArmsHangingAtTheSides) {
   // Upper arms against the torso, forearms forward: the forearm sphere holds
   // torso voxels, and the elbow must come from the two arm lengths and the
