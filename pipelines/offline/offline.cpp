@@ -259,10 +259,11 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
   result.summary = pipe.summary();
   result.frames = done;
   result.pipeline_s = result.summary.seconds;
-  // Poses per second of the whole work: the body pass's frames count as cost.
-  result.fps = result.pipeline_s + result.body_pass_s > 0
-                   ? done / (result.pipeline_s + result.body_pass_s)
-                   : result.summary.fps;
+  result.fps = result.summary.fps;
+  // With the body pass's time counted too (reported apart, as decoding is).
+  result.fps_overall = result.pipeline_s + result.body_pass_s > 0
+                           ? done / (result.pipeline_s + result.body_pass_s)
+                           : result.fps;
 
   {
     std::ofstream trace_file = open_out(options.out / "trace.json");
@@ -291,6 +292,7 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
     bp["frames"] = result.body_pass_frames;
     bp["seconds"] = result.body_pass_s;
     bp["cpu_s"] = result.body_pass_cpu_s;
+    bp["fps_overall"] = result.fps_overall;
     bp["body_frames"] = result.body_frames;
     if (result.body) {
       const Anthropometry& b = *result.body;

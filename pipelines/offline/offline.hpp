@@ -59,10 +59,11 @@ struct OfflineOptions {
 
 struct OfflineResult {
   int frames = 0;
-  double decode_s = 0;    // time to decode (or render) the frames into memory (0 with stream)
-  double pipeline_s = 0;  // first admission to last pose [s]
-  double fps = 0;         // poses per second of the pipeline itself
-  double cpu_s = 0;       // CPU time of the whole process while the pipeline ran [s]
+  double decode_s = 0;     // time to decode (or render) the frames into memory (0 with stream)
+  double pipeline_s = 0;   // first admission to last pose [s]
+  double fps = 0;          // poses per second of the pipeline itself (the replay pass)
+  double fps_overall = 0;  // the same with the body pass's seconds added
+  double cpu_s = 0;        // CPU time of the whole process while the pipeline ran [s]
   TraceSummary summary;
   std::optional<EvalReport> eval;  // when the take has truth.jsonl
   int tracking_frames = 0, lost_frames = 0, init_frames = 0, failed_frames = 0;

@@ -174,8 +174,10 @@ HULLCAP_COMMAND(
         print_stages(r.summary);
         print_cpu(r.cpu_s, r.frames, r.pipeline_s);
         if (opt.body_pass) {
-          std::printf("body pass: %d frames, %.2f s, body measured over %d refine frames\n",
-                      r.body_pass_frames, r.body_pass_s, r.body_frames);
+          std::printf(
+              "body pass: %d frames, %.2f s, body measured over %d refine frames; "
+              "%.1f poses/s with it\n",
+              r.body_pass_frames, r.body_pass_s, r.body_frames, r.fps_overall);
         }
         if (r.eval) {
           std::printf("mpjpe_mm=%.1f pck100=%.4f (hullcap eval for the per-joint table)\n",
