@@ -1,6 +1,7 @@
 add_library(hullcap_tracking
   tracker.cpp
   tracker_options.cpp
+  body_json.cpp
   one_euro.cpp
   synthetic_body.cpp
 )

@@ -1,5 +1,6 @@
 #include "pipelines/live/live.hpp"
 
+#include "actors/tracking/body_json.hpp"
 #include "runtime/core/clock.hpp"
 
 #include <spdlog/spdlog.h>
@@ -39,6 +40,7 @@ LiveResult run_live(const StudioSource& source, const LiveOptions& options) {
   CaptureOptions capture = options.capture;
   capture.tracking.fps = fps;
   CaptureChain chain(capture, rig, backgrounds);
+  if (options.known_body) chain.restart_tracking(&*options.known_body);
 
   std::error_code ec;
   std::filesystem::create_directories(options.out, ec);
@@ -195,6 +197,7 @@ LiveResult run_live(const StudioSource& source, const LiveOptions& options) {
   s["prerender"] = options.prerender;
   s["carver"] = chain.carver_name();
   s["visibility"] = chain.visibility_name();
+  if (options.known_body) s["known_body"] = to_json(*options.known_body);
   s["latency"] = to_json(result.summary);
   s["cpu"] = cpu_json(result.summary, result.cpu_s, result.posed);
   if (result.eval) {

@@ -27,6 +27,9 @@ struct LiveOptions {
   // real time, competing with the pipeline for the CPU.
   bool prerender = true;
   std::size_t trace_frames = 2000;  // frames kept in trace.json [count]
+  // Start every track with this body (read_body_file: measured by an earlier
+  // replay of the same performer) instead of the fixed ratios.
+  std::optional<Anthropometry> known_body;
   std::function<void(int done, int total)> progress;
   void check() const;
 };

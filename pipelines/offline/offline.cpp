@@ -1,5 +1,6 @@
 #include "pipelines/offline/offline.hpp"
 
+#include "actors/tracking/body_json.hpp"
 #include "runtime/core/clock.hpp"
 #include "runtime/take/take.hpp"
 
@@ -191,7 +192,9 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
   // over all its refine frames (or the whole take, keeping the body measured
   // over the most frames), so that the replay below starts every track with
   // it rather than with the fixed ratios.
-  if (options.body_pass) {
+  if (options.known_body) {
+    chain.restart_tracking(&*options.known_body);
+  } else if (options.body_pass) {
     flow::Pipeline pipe(popts);
     auto [feed, frames] = pipe.source<CameraFrames>("take");
     auto poses = chain.wire(frames);
@@ -287,7 +290,9 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
                        {"failed", result.failed_frames}};
   summary["latency"] = to_json(result.summary);
   summary["cpu"] = cpu_json(result.summary, result.cpu_s, result.frames);
-  if (options.body_pass) {
+  if (options.known_body) {
+    summary["known_body"] = to_json(*options.known_body);
+  } else if (options.body_pass) {
     nlohmann::ordered_json bp;
     bp["frames"] = result.body_pass_frames;
     bp["seconds"] = result.body_pass_s;
@@ -295,16 +300,7 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
     bp["fps_overall"] = result.fps_overall;
     bp["body_frames"] = result.body_frames;
     if (result.body) {
-      const Anthropometry& b = *result.body;
-      bp["body"] = {{"stature", b.stature},
-                    {"shoulder_half_width", b.shoulder_half_width},
-                    {"shoulder_drop", b.shoulder_drop},
-                    {"arm", b.arm},
-                    {"hand_to_elbow", b.hand_to_elbow},
-                    {"thigh", b.thigh},
-                    {"calf", b.calf},
-                    {"pelvis_drop", b.pelvis_drop},
-                    {"crotch_drop", b.crotch_drop}};
+      bp["body"] = to_json(*result.body);
     } else {
       bp["body"] = nullptr;
     }

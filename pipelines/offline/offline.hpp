@@ -52,6 +52,9 @@ struct OfflineOptions {
   // replay starts with it instead of the fixed ratios of its refine frames.
   // The live pipeline cannot look ahead: off, poses match a live run's.
   bool body_pass = true;
+  // Start every track with this body (read_body_file: measured by an
+  // earlier run of the same performer) instead; no body pass then.
+  std::optional<Anthropometry> known_body;
   // Called after each frame reaches the sink (from the sink's thread).
   std::function<void(int done, int total)> progress;
   void check() const;

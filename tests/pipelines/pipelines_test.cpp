@@ -1,4 +1,5 @@
 #include "actors/studio/rig.hpp"
+#include "actors/tracking/body_json.hpp"
 #include "pipelines/live/live.hpp"
 #include "pipelines/offline/offline.hpp"
 #include "runtime/motion/motion.hpp"
@@ -107,6 +108,18 @@ TEST(OfflinePipeline, BodyPassStartsTheReplayWithTheMeasuredBody) {
   EXPECT_EQ(summary["body_pass"]["body_frames"].get<int>(), 10);
   EXPECT_NEAR(summary["body_pass"]["body"]["arm"].get<double>(), r.body->arm, 1e-9);
 
+  // That body handed to another replay (hullcap run --body): no body pass,
+  // and the same poses.
+  OfflineOptions known = opt;
+  known.out = temp_dir("known");
+  known.known_body = read_body_file(opt.out / "summary.json");
+  const OfflineResult k = run_offline(input, known);
+  EXPECT_EQ(k.body_pass_frames, 0);
+  EXPECT_EQ(slurp(known.out / "poses.jsonl"), slurp(opt.out / "poses.jsonl"));
+  const auto ks = nlohmann::json::parse(slurp(known.out / "summary.json"));
+  EXPECT_FALSE(ks.contains("body_pass"));
+  EXPECT_NEAR(ks["known_body"]["arm"].get<double>(), r.body->arm, 1e-12);
+
   // Off: the replay measures as a live run does, from the fixed ratios.
   OfflineOptions off = opt;
   off.body_pass = false;
@@ -166,6 +179,26 @@ TEST(LivePipeline, RunsInRealTimeAndAccountsForEveryFrame) {
   EXPECT_GE(r.seconds, 29.0 / 30.0);  // paced by the camera clock
   EXPECT_EQ(read_poses(opt.out / "poses.jsonl").size(), static_cast<std::size_t>(r.posed));
   EXPECT_EQ(r.pool.in_use, 0U);  // every camera buffer went back to its pool
+}
+
+TEST(LivePipeline, StartsTracksWithAKnownBody) {
+  const StudioSource studio = small_studio(40);
+  const ReplayInput input = replay_from_studio(studio, "studio:test");
+  OfflineOptions measure;
+  measure.capture = small_capture();
+  measure.capture.tracking.refine_frames = 10;
+  measure.out = temp_dir("live_measure");
+  const OfflineResult m = run_offline(input, measure);
+  ASSERT_TRUE(m.body.has_value());
+  LiveOptions opt;
+  opt.capture = small_capture();
+  opt.out = temp_dir("live_known");
+  opt.known_body = read_body_file(measure.out / "summary.json");
+  const LiveResult r = run_live(studio, opt);
+  EXPECT_EQ(r.posed + r.source_drops, r.delivered);
+  const auto s = nlohmann::json::parse(slurp(opt.out / "summary.json"));
+  ASSERT_TRUE(s.contains("known_body"));
+  EXPECT_NEAR(s["known_body"]["stature"].get<double>(), m.body->stature, 1e-12);
 }
 
 // Steady state allocates no masks: the segmenter writes into pooled blocks,

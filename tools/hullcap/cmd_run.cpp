@@ -1,6 +1,7 @@
 // `hullcap run`: the main job. Replays a take (by default the built-in studio
 // take, rendered on first use) through segmentation, carving, visibility and
 // tracking, and writes poses.jsonl, trace.json and summary.json.
+#include "actors/tracking/body_json.hpp"
 #include "actors/tracking/tracker_options.hpp"
 #include "pipelines/live/live.hpp"
 #include "pipelines/offline/offline.hpp"
@@ -36,6 +37,7 @@ struct RunArgs {
   std::vector<std::string> tracker_sets;
   bool tracker_log = false;
   bool body_pass = true;
+  std::string body;
 };
 
 // Per stage: wall latency percentiles and, when measured, the mean CPU time
@@ -79,6 +81,7 @@ int run_live_studio(const RunArgs& a, const CaptureOptions& capture, bool bar) {
   opt.max_in_flight = a.in_flight;
   opt.threads = a.threads;
   if (bar) opt.progress = progress_bar;
+  if (!a.body.empty()) opt.known_body = read_body_file(a.body);
   spdlog::info("live: {} at {} fps -> {}", studio.name, studio.source->fps(), a.out);
   const LiveResult r = run_live(*studio.source, opt);
   print_stages(r.summary);
@@ -129,6 +132,9 @@ HULLCAP_COMMAND(
       app.add_option("--tracker-set", a->tracker_sets,
                      "tracker option name=value (ratios of the standing height; see "
                      "actors/tracking/README.md), repeatable");
+      app.add_option("--body", a->body,
+                     "start every track with the body an earlier run measured (its "
+                     "summary.json, or a body JSON file); no body pass");
       app.add_flag("!--no-body-pass", a->body_pass,
                    "offline: no pass over the first frames to measure the body beforehand "
                    "(poses as a live run's)");
@@ -154,6 +160,7 @@ HULLCAP_COMMAND(
         opt.frames = a->frames;
         opt.tracker_log = a->tracker_log;
         opt.body_pass = a->body_pass;
+        if (!a->body.empty()) opt.known_body = read_body_file(a->body);
         opt.capture = capture;
         if (bar) opt.progress = progress_bar;
         BuiltinStudio studio;
@@ -173,7 +180,7 @@ HULLCAP_COMMAND(
                     r.init_frames, r.lost_frames, r.failed_frames);
         print_stages(r.summary);
         print_cpu(r.cpu_s, r.frames, r.pipeline_s);
-        if (opt.body_pass) {
+        if (opt.body_pass && !opt.known_body) {
           std::printf(
               "body pass: %d frames, %.2f s, body measured over %d refine frames; "
               "%.1f poses/s with it\n",
