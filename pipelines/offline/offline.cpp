@@ -211,7 +211,8 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
     });
     result.body_pass_cpu_s = replay(pipe, feed, &stop);
     result.body_pass_s = pipe.summary().seconds;
-    if (result.body_frames > 0) chain.restart_tracking(&*result.body);
+    // The replay starts afresh whatever the pass left (a track in progress).
+    chain.restart_tracking(result.body ? &*result.body : nullptr);
   }
 
   flow::Pipeline pipe(popts);
