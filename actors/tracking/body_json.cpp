@@ -71,8 +71,8 @@ Anthropometry read_body_file(const std::filesystem::path& file) {
     // A replay's summary.json.
     const nlohmann::json& bp = j["body_pass"];
     if (!bp.is_object() || !bp.contains("body") || bp["body"].is_null()) {
-      throw Error(fmt::format(
-          "{}: its body pass measured no body (nobody was tracked in that run)", where));
+      throw Error(fmt::format("{}: its body pass measured no body (nobody was tracked in that run)",
+                              where));
     }
     return anthropometry_from_json(bp["body"], where + " body_pass.body");
   }

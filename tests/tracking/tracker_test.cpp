@@ -414,28 +414,35 @@ TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
   EXPECT_LT(last.back_to_front.x(), -0.9);
 }
 
+// Standing with the arms out, then turned by `turn` (rad) at frame 15 and
+// held there: a turn between two frames.
+PuppetParams sudden_turn(int i, double turn) {
+  PuppetParams p;
+  p.yaw = i < 15 ? 0.0 : turn;
+  p.arm_abduction = {0.5, 0.5};
+  return p;
+}
+
+// The angle between the estimated facing and the turned body's.
+double facing_error(const PoseResult& r, double turn) {
+  const Eigen::Vector3d want(std::cos(turn), std::sin(turn), 0);
+  return std::acos(std::clamp(r.back_to_front.dot(want), -1.0, 1.0));
+}
+
 TEST(Tracker, TakesTheFacingAgainAfterATurnFasterThanTheStep) {
   // The body turns 60 degrees between two frames (more than facing_max_step,
   // 40 degrees) and stays turned: the first fit is held back, the second
   // agrees with it and is taken. Holding on would keep the facing stale.
   const GridSpec g = GridSpec::default_volume(128);
-  const auto script = [](int i) {
-    PuppetParams p;
-    p.yaw = i < 15 ? 0.0 : 1.05;
-    p.arm_abduction = {0.5, 0.5};
-    return p;
-  };
-  const auto facing_error = [](const PoseResult& r) {
-    return std::acos(std::clamp(
-        r.back_to_front.dot(Eigen::Vector3d(std::cos(1.05), std::sin(1.05), 0)), -1.0, 1.0));
-  };
+  constexpr double kTurn = 1.05;
+  const auto script = [](int i) { return sudden_turn(i, kTurn); };
   Tracker tracker(fixed_legs());
   std::vector<BodyPose> truth;
   const auto rs = run(tracker, g, 25, script, &truth);
   ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
   EXPECT_EQ(rs[15].facing_fix, 2);
   EXPECT_EQ(rs[16].facing_fix, 3);
-  EXPECT_LT(facing_error(rs.back()), 0.15);
+  EXPECT_LT(facing_error(rs.back(), kTurn), 0.15);
   EXPECT_TRUE(sides_kept(rs.back(), truth.back())) << describe(rs.back(), truth.back());
   // Off: the facing before the turn is kept.
   TrackerOptions o = fixed_legs();
@@ -443,7 +450,7 @@ TEST(Tracker, TakesTheFacingAgainAfterATurnFasterThanTheStep) {
   Tracker held(o);
   const auto rh = run(held, g, 25, script);
   ASSERT_EQ(rh.back().state, TrackState::kTracking);
-  EXPECT_GT(facing_error(rh.back()), 0.7);
+  EXPECT_GT(facing_error(rh.back(), kTurn), 0.7);
 }
 
 TEST(Tracker, TakesTheFacingsSignFromTheFaceAfterATurnPastARightAngle) {
@@ -453,28 +460,19 @@ TEST(Tracker, TakesTheFacingsSignFromTheFaceAfterATurnPastARightAngle) {
   // centroid's side of the head gives the right sign.
   const GridSpec g = GridSpec::default_volume(128);
   constexpr double kTurn = 1.75;
-  const auto script = [](int i) {
-    PuppetParams p;
-    p.yaw = i < 15 ? 0.0 : kTurn;
-    p.arm_abduction = {0.5, 0.5};
-    return p;
-  };
-  const auto facing_error = [](const PoseResult& r) {
-    const Eigen::Vector3d want(std::cos(kTurn), std::sin(kTurn), 0);
-    return std::acos(std::clamp(r.back_to_front.dot(want), -1.0, 1.0));
-  };
+  const auto script = [](int i) { return sudden_turn(i, kTurn); };
   Tracker tracker(fixed_legs());
   std::vector<BodyPose> truth;
   const auto rs = run(tracker, g, 25, script, &truth);
   ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
-  EXPECT_LT(facing_error(rs.back()), 0.15);
+  EXPECT_LT(facing_error(rs.back(), kTurn), 0.15);
   EXPECT_TRUE(sides_kept(rs.back(), truth.back())) << describe(rs.back(), truth.back());
   TrackerOptions o = fixed_legs();
   o.face_sign_margin = 0;
   Tracker by_previous(o);
   const auto rp = run(by_previous, g, 25, script);
-  EXPECT_TRUE(rp.back().state != TrackState::kTracking || facing_error(rp.back()) > 1.0)
-      << to_string(rp.back().state) << " " << facing_error(rp.back());
+  EXPECT_TRUE(rp.back().state != TrackState::kTracking || facing_error(rp.back(), kTurn) > 1.0)
+      << to_string(rp.back().state) << " " << facing_error(rp.back(), kTurn);
 }
 
 TEST(Tracker, TakesTheSmallerTurnsSignAfterATurnWhenTheFaceDoesNotTell) {
@@ -485,16 +483,7 @@ TEST(Tracker, TakesTheSmallerTurnsSignAfterATurnWhenTheFaceDoesNotTell) {
   // across the right angle, faces backwards.
   const GridSpec g = GridSpec::default_volume(128);
   constexpr double kTurn = 1.5;
-  const auto script = [](int i) {
-    PuppetParams p;
-    p.yaw = i < 15 ? 0.0 : kTurn;
-    p.arm_abduction = {0.5, 0.5};
-    return p;
-  };
-  const auto facing_error = [](const PoseResult& r) {
-    const Eigen::Vector3d want(std::cos(kTurn), std::sin(kTurn), 0);
-    return std::acos(std::clamp(r.back_to_front.dot(want), -1.0, 1.0));
-  };
+  const auto script = [](int i) { return sudden_turn(i, kTurn); };
   TrackerOptions o = fixed_legs();
   o.face_sign_margin = 0;
   Tracker tracker(o);
@@ -503,13 +492,13 @@ TEST(Tracker, TakesTheSmallerTurnsSignAfterATurnWhenTheFaceDoesNotTell) {
   ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
   EXPECT_EQ(rs[15].facing_fix, 2);
   EXPECT_EQ(rs[16].facing_fix, 3);
-  EXPECT_LT(facing_error(rs.back()), 0.15);
+  EXPECT_LT(facing_error(rs.back(), kTurn), 0.15);
   EXPECT_TRUE(sides_kept(rs.back(), truth.back())) << describe(rs.back(), truth.back());
   o.recover_sign_from_held = false;
   Tracker by_fit(o);
   const auto rf = run(by_fit, g, 25, script);
-  EXPECT_TRUE(rf.back().state != TrackState::kTracking || facing_error(rf.back()) > 2.5)
-      << to_string(rf.back().state) << " " << facing_error(rf.back());
+  EXPECT_TRUE(rf.back().state != TrackState::kTracking || facing_error(rf.back(), kTurn) > 2.5)
+      << to_string(rf.back().state) << " " << facing_error(rf.back(), kTurn);
 }
 
 TEST(Tracker, FindsTheElbowsOfBentArmsHangingAtTheSides) {
