@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <utility>
 
 namespace hullcap {
 namespace {
@@ -115,6 +116,9 @@ void TrackerOptions::check() const {
   require(width_min_off >= 0 && width_min_off < 0.785, "width_min_off", "must be in [0, pi/4) rad");
   require(width_max_turn >= 0 && width_max_turn <= 1.571, "width_max_turn",
           "must be in [0, pi/2] rad (0 = any turn)");
+  require(width_recover_frames >= 0, "width_recover_frames", "must be >= 0 (0 = never)");
+  require(width_recover_step > 0 && width_recover_step <= 1.571, "width_recover_step",
+          "must be in (0, pi/2] rad");
   require(width_mirror_margin >= 0 && width_mirror_margin <= 1.571, "width_mirror_margin",
           "must be in [0, pi/2] rad");
   require(width_near_best >= 0 && width_near_best <= 1, "width_near_best",
@@ -862,6 +866,7 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
   cur_.p = b + d * body_.torso_length;
   J(cur_.j, Joint::kPelvis) = b + d * body_.pelvis_drop;
   cur_.b2f = orthogonal_unit(cur_.b2f, d, prev_.b2f);
+  out.face_b2f = cur_.b2f;
   bool spread_axis = false;
   // The torso's widest spread across its axis (its left-right line, however
   // weak), for the chest widths' mirror check.
@@ -882,6 +887,7 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
     const double depth = es.eigenvalues()[1];
     const double width = es.eigenvalues()[2];
     if (width > depth) spread_l2r = es.eigenvectors().col(2);
+    out.torso_spread = depth > 0 ? width / depth : 0;
     if (width > options_.torso_anisotropy * depth) {
       spread_axis = true;
       Vec3 n = orthogonal_unit(es.eigenvectors().col(1), d, cur_.b2f);
@@ -889,8 +895,10 @@ bool Tracker::fit_torso(bool init, PoseResult& out) {
       cur_.b2f = n;
     }
   }
-  if (options_.torso_width_heading && !cameras_.empty() &&
-      (!spread_axis || !options_.width_weak_only)) {
+  if (!options_.torso_width_heading || cameras_.empty() ||
+      (spread_axis && options_.width_weak_only)) {
+    cur_.width_pending_n = 0;
+  } else {
     Vec3 l2r;
     const Vec3 ref = init ? cur_.b2f : orthogonal_unit(prev_.b2f, d, cur_.b2f);
     if (width_heading(d, d.cross(ref), spread_l2r, &l2r)) {
@@ -985,6 +993,25 @@ void section_axes(std::span<const double> psi, std::span<const double> widths, d
   }
 }
 
+bool pick_by_spread(std::span<const double> axes, double spread, double mirror_margin,
+                    double* out) {
+  if (axes.size() < 2) return false;
+  double best = 4, second = 4, best_th = 0;  // angles between lines, in [0, pi/2]
+  for (const double th : axes) {
+    const double a = std::acos(std::min(1.0, std::abs(std::cos(th - spread))));
+    if (a < best) {
+      second = best;
+      best = a;
+      best_th = th;
+    } else if (a < second) {
+      second = a;
+    }
+  }
+  if (second - best < mirror_margin) return false;
+  *out = best_th;
+  return true;
+}
+
 bool pick_section_axis(std::span<const double> axes, double ref, std::optional<double> spread,
                        double max_turn, double mirror_margin, double* out) {
   // Axes are lines: |cos| of the angle between two is their nearness.
@@ -1030,6 +1057,8 @@ bool pick_section_axis(std::span<const double> axes, double ref, std::optional<d
 bool Tracker::width_heading(const Vec3& d, const Vec3& ref, const Vec3& spread, Vec3* l2r) {
   // The chest slab of the hull (head removed), all of it: the silhouettes
   // bound the hull's section across each camera's line of sight.
+  // Frames in a row the spread's pick has held (set again below when it holds now).
+  const int pending = std::exchange(cur_.width_pending_n, 0);
   const double h = body_.stature;
   const double top = options_.width_slab_top_ratio * h;
   const double bottom = options_.width_slab_bottom_ratio * h;
@@ -1090,7 +1119,19 @@ bool Tracker::width_heading(const Vec3& d, const Vec3& ref, const Vec3& spread, 
   double best_th = 0;
   if (!pick_section_axis(axes_, ref_th, spread_th, options_.width_max_turn,
                          options_.width_mirror_margin, &best_th)) {
-    return false;
+    // Refused: the spread's pick, if it holds for width_recover_frames.
+    double th = 0;
+    if (options_.width_recover_frames <= 0 || !spread_th ||
+        !pick_by_spread(axes_, *spread_th, options_.width_mirror_margin, &th)) {
+      return false;
+    }
+    const Vec3 line = std::cos(th) * e1 + std::sin(th) * e2;
+    const bool same = pending > 0 && std::abs(line.dot(cur_.width_pending)) >=
+                                         std::cos(options_.width_recover_step);
+    cur_.width_pending_n = same ? pending + 1 : 1;
+    cur_.width_pending = line;
+    if (cur_.width_pending_n < options_.width_recover_frames) return false;
+    best_th = th;
   }
   // Near a line of sight (or across one) the widths barely change with
   // theta: there the hull's own spread is the better estimate.

@@ -232,6 +232,15 @@ struct TrackerOptions {
   //   own widest spread across the axis (weak as it is there: a candidate
   //   nearer the reference but not the spread is the mirror).
   bool width_spread_check = true;
+  // A heading left behind by a turn faster than width_max_turn (arms
+  // raised: the face and the weak spread lag) has the widths' candidates
+  // refused frame after frame. When the candidate the torso's spread picks
+  // of a mirror pair (nearer it than the mirror by width_mirror_margin) is
+  // the same line, within width_recover_step (rad) frame to frame, on
+  // width_recover_frames frames in a row, it is taken however far it lies
+  // from the previous heading (0 = never).
+  int width_recover_frames = 3;
+  double width_recover_step = 0.15;
   // rad: D_b2f turning more than this between frames is a wrong sign or a
   // bad fit (a body turns at most a few degrees per frame): the turned-back
   // direction is taken if it is within the step, else the previous one.
@@ -380,6 +389,9 @@ void section_axes(std::span<const double> psi, std::span<const double> widths, d
 // it by mirror_margin (rad), and, given spread (the angle of the torso
 // voxels' widest spread), only if it is also the candidate nearest that.
 // False when none is taken.
+// Of the axes (lines, radians), the one nearest `spread` when it is nearer
+// than every other by at least mirror_margin; false if there are fewer than two.
+bool pick_by_spread(std::span<const double> axes, double spread, double mirror_margin, double* out);
 bool pick_section_axis(std::span<const double> axes, double ref, std::optional<double> spread,
                        double max_turn, double mirror_margin, double* out);
 
@@ -423,9 +435,13 @@ struct PoseResult {
   bool warm_init = false;      // initialised again with the measured body (warm_reinit)
   bool arm_swap = false;       // the hands' sides were swapped by the arms' hull evidence
   bool width_heading = false;  // D_b2f from the chest's widths (torso_width_heading)
-  int facing_fix = 0;          // D_b2f turned too far: 1 = sign turned back, 2 = previous kept,
-                               // 3 = taken (two fits in a row agree: facing_recover)
-  const char* reason = "";     // why the frame is init / lost (static string)
+  // The torso set's width / depth variance ratio across its axis (D_b2f from
+  // its depth axis when over torso_anisotropy), and D_b2f as the head gave it.
+  double torso_spread = 0;
+  Eigen::Vector3d face_b2f = Eigen::Vector3d::Zero();
+  int facing_fix = 0;       // D_b2f turned too far: 1 = sign turned back, 2 = previous kept,
+                            // 3 = taken (two fits in a row agree: facing_recover)
+  const char* reason = "";  // why the frame is init / lost (static string)
   Anthropometry body{};
   // Refine frames the body has been measured over in this track (options'
   // refine_frames once it is final, or from the start when it was known).
@@ -470,6 +486,10 @@ class Tracker {
     Eigen::Vector3d b2f_fit =
         Eigen::Vector3d::UnitX();  // the torso's D_b2f fit, before the step test
     int facing_held = 0;           // frames in a row whose fit the step test held back
+    // The spread's pick of the widths' candidates (a left-right line) while
+    // the width heading is refused, and on how many frames in a row.
+    Eigen::Vector3d width_pending = Eigen::Vector3d::Zero();
+    int width_pending_n = 0;
     Eigen::Vector3d face_offset = Eigen::Vector3d::Zero();  // face centroid - head centre
     // Planted feet (foot_plant_frames), left and right.
     std::array<Eigen::Vector3d, 2> plant{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};

@@ -66,6 +66,8 @@ constexpr Named kFields[] = {
     {"width_mirror_margin", &TrackerOptions::width_mirror_margin},
     {"width_near_best", &TrackerOptions::width_near_best},
     {"width_spread_check", &TrackerOptions::width_spread_check},
+    {"width_recover_frames", &TrackerOptions::width_recover_frames},
+    {"width_recover_step", &TrackerOptions::width_recover_step},
     {"collide_continuity_margin", &TrackerOptions::collide_continuity_margin},
     {"init_collide_apart_ratio", &TrackerOptions::init_collide_apart_ratio},
     {"init_min_skin_component", &TrackerOptions::init_min_skin_component},

@@ -1145,6 +1145,8 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.width_slab_bottom_ratio = 0.1; },
                    +[](TrackerOptions& x) { x.width_min_off = 1; },
                    +[](TrackerOptions& x) { x.width_mirror_margin = -0.1; },
+                   +[](TrackerOptions& x) { x.width_recover_frames = -1; },
+                   +[](TrackerOptions& x) { x.width_recover_step = 0; },
                    +[](TrackerOptions& x) { x.recover_perp = 1; }}) {
     o = {};
     bad(o);
@@ -1665,6 +1667,125 @@ TEST(Tracker, TakesTheHeadingFromTheChestsWidthsWhenTheHullIsSquare) {
     EXPECT_LT(widths.error_deg[i], 8)
         << "frame " << i << " (spread alone " << spread.error_deg[i] << ")";
   }
+}
+
+// The puppet with an elliptic chest (its own is round), turning from facing
+// +x to 60 degrees in four frames while its face stays towards +x (a
+// performer turning with the eyes on a screen, or raising the arms: the
+// face then lags the chest). The chest's depth axis is not trusted
+// (torso_anisotropy 4, as for the weak spread of a chest section with the
+// arms raised), so the heading comes from the face and the chest's widths
+// before cameras on two view directions. Per frame, the heading error
+// (degrees) of D_l2r on the floor.
+std::vector<double> turn_with_the_face_behind(int recover_frames) {
+  const GridSpec g = GridSpec::default_volume(128);
+  TrackerOptions o;
+  o.torso_anisotropy = 4;
+  // The slab's section with the upper arms' roots: 0.25 m deep, 0.5 m wide.
+  o.torso_section_ratio = 0.5;
+  o.width_recover_frames = recover_frames;
+  Tracker tracker(o);
+  const std::array<Eigen::Vector3d, 4> cams{Eigen::Vector3d(3, 0, 1.2), Eigen::Vector3d(0, 3, 1.2),
+                                            Eigen::Vector3d(-3, 0, 1.2),
+                                            Eigen::Vector3d(0, -3, 1.2)};
+  std::vector<double> error_deg;
+  Frame f;
+  SyntheticSets face;
+  VoxeliseOptions no_face;
+  no_face.skin_face = false;
+  VoxeliseOptions face_only;
+  face_only.skin_hand_l = face_only.skin_hand_r = false;
+  for (int i = 0; i < 30; ++i) {
+    PuppetParams p;
+    p.yaw = ramp(i, 12, 16, 0.0, 60 * kPi / 180);
+    const double raise = ramp(i, 3, 9, 0.3, 2.6);
+    p.arm_abduction = {raise, raise};
+    const BodyPose pose = puppet_pose(p);
+    voxelise_body(pose, g, f.sets, no_face);
+    // The chest: an ellipse 0.26 m deep and 0.38 m wide about the trunk's middle.
+    const Eigen::Vector3d c = 0.5 * (pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] +
+                                     pose.joints[static_cast<std::size_t>(idx(Joint::kPelvis))]);
+    const Eigen::Vector2d fwd(std::cos(p.yaw), std::sin(p.yaw));
+    for (int z = 0; z < g.nz; ++z) {
+      for (int y = 0; y < g.ny; ++y) {
+        for (int x = 0; x < g.nx; ++x) {
+          const Eigen::Vector3d q = g.centre(x, y, z) - c;
+          const double a = q.head<2>().dot(fwd);
+          const double b = q.x() * -fwd.y() + q.y() * fwd.x();
+          if (a * a / (0.13 * 0.13) + b * b / (0.19 * 0.19) + q.z() * q.z() / (0.25 * 0.25) <= 1) {
+            f.sets.hull.set(x, y, z);
+          }
+        }
+      }
+    }
+    f.sets.surface.clear();
+    for (std::uint32_t k : f.sets.hull.indices()) {
+      const Eigen::Vector3i v = g.coords(k);
+      int n = 0;
+      for (int dz = -1; dz <= 1; ++dz) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int x = v.x() + dx, y = v.y() + dy, z = v.z() + dz;
+            n += g.inside(x, y, z) && f.sets.hull.get(x, y, z) ? 1 : 0;
+          }
+        }
+      }
+      if (n < 27) f.sets.surface.push_back(k);
+    }
+    // The face's skin as the puppet facing +x shows it (the head is a
+    // sphere about the vertical: the same voxels, its skin turned).
+    PuppetParams ahead = p;
+    ahead.yaw = 0;
+    voxelise_body(puppet_pose(ahead), g, face, face_only);
+    for (std::uint32_t k : face.skin) {
+      if (std::binary_search(f.sets.surface.begin(), f.sets.surface.end(), k)) {
+        f.sets.skin.push_back(k);
+      }
+    }
+    std::sort(f.sets.skin.begin(), f.sets.skin.end());
+    TrackerInput in = f.input(g, i);
+    in.cameras = cams;
+    const PoseResult r = tracker.update(in);
+    if (r.state != TrackState::kTracking) {
+      error_deg.push_back(180);
+      continue;
+    }
+    const Eigen::Vector2d truth(std::sin(p.yaw), -std::cos(p.yaw));
+    const Eigen::Vector2d est = r.left_to_right.head<2>().normalized();
+    error_deg.push_back(std::acos(std::clamp(truth.dot(est), -1.0, 1.0)) * 180 / kPi);
+  }
+  return error_deg;
+}
+
+TEST(Tracker, FollowsTheChestsWidthsThroughATurnTheFaceLags) {
+  // The widths' candidates lie 60 degrees from the face's heading, beyond
+  // width_max_turn: refused frame after frame. The one the torso's spread
+  // picks of the mirror pair holds for width_recover_frames and is taken.
+  const std::vector<double> taken = turn_with_the_face_behind(3);
+  const std::vector<double> refused = turn_with_the_face_behind(0);
+  for (std::size_t i = 20; i < taken.size(); ++i) {
+    EXPECT_LT(taken[i], 10) << "frame " << i << " (refused: " << refused[i] << ")";
+  }
+  EXPECT_GT(refused.back(), 40);
+  std::printf("  last frame's heading error: recovered %.1f deg, refused %.1f deg\n", taken.back(),
+              refused.back());
+}
+
+TEST(PickBySpread, TakesTheCandidateNearestTheSpreadByAMargin) {
+  const std::vector<double> axes{49 * kDeg, 131 * kDeg};
+  double th = -1;
+  ASSERT_TRUE(pick_by_spread(axes, 40 * kDeg, 0.17, &th));
+  EXPECT_NEAR(th, 49 * kDeg, 1e-12);
+  // Lines: a spread half a turn round picks the same.
+  ASSERT_TRUE(pick_by_spread(axes, 220 * kDeg, 0.17, &th));
+  EXPECT_NEAR(th, 49 * kDeg, 1e-12);
+  ASSERT_TRUE(pick_by_spread(axes, 140 * kDeg, 0.17, &th));
+  EXPECT_NEAR(th, 131 * kDeg, 1e-12);
+  // Midway (41 against 41 degrees): neither.
+  EXPECT_FALSE(pick_by_spread(axes, 90 * kDeg, 0.17, &th));
+  // 38 against 44 degrees: 6 apart, under the 10 asked: neither.
+  EXPECT_FALSE(pick_by_spread(axes, 93 * kDeg, 10 * kDeg, &th));
+  EXPECT_FALSE(pick_by_spread(std::vector<double>{49 * kDeg}, 40 * kDeg, 0.17, &th));
 }
 
 }  // namespace
