@@ -1522,6 +1522,30 @@ void Tracker::fit_shoulders() {
   for (std::uint32_t k : set_a_) tmp_pts_.push_back(pts_[k]);
   const double drop = body_.shoulder_drop;
   const double half = body_.shoulder_half_width;
+  // The shoulders lie at the middle of the chest's depth at their height,
+  // which need not be B's (a head carried forward of the chest): the
+  // shoulders' targets move by `ahead` (shoulder_depth_centre).
+  Vec3 ahead = Vec3::Zero();
+  if (options_.shoulder_depth_centre) {
+    const double h = body_.stature;
+    const double slab = std::max(0.015 * h, grid_.voxel_size().z());
+    const double depth = 0.12 * h;
+    tmp_widths_.clear();
+    for (const Point3f& pf : pts_) {
+      const Vec3 q = pf.cast<double>() - cur_.b;
+      const double f = q.dot(cur_.b2f);
+      if (std::abs(q.dot(cur_.t2d) - drop) > slab || std::abs(f) > depth ||
+          std::abs(q.dot(cur_.l2r)) > 0.5 * half) {
+        continue;
+      }
+      tmp_widths_.push_back(f);
+    }
+    if (static_cast<int>(tmp_widths_.size()) >= options_.min_component) {
+      const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
+      std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+      ahead = cur_.b2f * *q;
+    }
+  }
   used_.assign(comps_.count(), 0);
   // The elbows on their circles, when the side check below has found them.
   std::array<Vec3, 2> circle_elbow{Vec3::Zero(), Vec3::Zero()};
@@ -1595,6 +1619,7 @@ void Tracker::fit_shoulders() {
       target = (1 - w) * paper + w * prior;
       used_[static_cast<std::size_t>(c)] = 1;
     }
+    target += ahead;
     J(cur_.j, right ? Joint::kShoulderR : Joint::kShoulderL) =
         e + unit_or(target - e, Vec3::UnitZ()) * body_.arm;
   }

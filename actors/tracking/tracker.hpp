@@ -77,6 +77,14 @@ struct TrackerOptions {
   // refine_frames of a track (the hull's extent across the torso at shoulder
   // height, less the arm's radius) instead of shoulder_half_width_ratio.
   bool measure_shoulders = true;
+  // The shoulders at the middle of the hull's depth at their height (its
+  // voxels' median along D_b2f within half the half width of the axis),
+  // rather than level with B: a head carried forward of the chest puts B
+  // ahead of the shoulders (the daz clips' by 2-4 cm). Only the shoulders
+  // move: the elbow circles and the arm pairs keep the prior level with B
+  // (moving them too changed the measured pairs and lost more at the
+  // elbows than it gained).
+  bool shoulder_depth_centre = true;
   double shoulder_surface_ratio = 0.03;  // joint centre inside the hull's side, / L_stat
   // A side of the hull wider than this at shoulder height is an arm held
   // out, not a shoulder (0 = every side counts), / L_stat.

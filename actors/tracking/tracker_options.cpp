@@ -74,6 +74,7 @@ constexpr Named kFields[] = {
     {"arm_swap_margin", &TrackerOptions::arm_swap_margin},
     {"hands_outside_head", &TrackerOptions::hands_outside_head},
     {"measure_arms", &TrackerOptions::measure_arms},
+    {"shoulder_depth_centre", &TrackerOptions::shoulder_depth_centre},
     {"crotch_max_ratio", &TrackerOptions::crotch_max_ratio},
     {"measure_arms_colliding", &TrackerOptions::measure_arms_colliding},
     {"hip_prior_weight", &TrackerOptions::hip_prior_weight},

@@ -788,6 +788,44 @@ TEST(Tracker, FollowsTheHeadOnABentNeck) {
   EXPECT_LT(joint_error(rs.back(), truth.back(), idx(Joint::kHeadTop)), 0.025);
 }
 
+TEST(Tracker, PlacesTheShouldersAtTheChestsDepthUnderAHeadCarriedForward) {
+  // The head and neck bent forward by 0.5 rad carry the Head joint (B) 5 cm
+  // ahead of the chest: shoulders level with B lie 2.5 cm ahead of the
+  // puppet's. At the middle of the hull's depth at their height
+  // (shoulder_depth_centre) they stay within a few millimetres of them.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.arm_abduction = {0.35, 0.35};
+    p.neck_flexion = std::clamp(0.05 * (i - 10), 0.0, 0.5);
+    return p;
+  };
+  // How far ahead of the puppet's (facing +x) the shoulders are, on average.
+  const auto shoulders = [](const PoseResult& r, const BodyPose& t) {
+    double ahead = 0;
+    for (Joint k : {Joint::kShoulderL, Joint::kShoulderR}) {
+      const auto i = static_cast<std::size_t>(idx(k));
+      ahead += 0.5 * (r.joints[i].x() - t.joints[i].x());
+    }
+    return ahead;
+  };
+  Tracker tracker(puppet_shoulders());
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 40, script, &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  TrackerOptions o = puppet_shoulders();
+  o.shoulder_depth_centre = false;
+  Tracker level(o);
+  const auto rl = run(level, g, 40, script);
+  ASSERT_EQ(rl.back().state, TrackState::kTracking);
+  std::printf(
+      "  shoulders ahead of the puppet's: at the chest's depth %.3f m, level with B %.3f m\n",
+      shoulders(rs.back(), truth.back()), shoulders(rl.back(), truth.back()));
+  EXPECT_LT(std::abs(shoulders(rs.back(), truth.back())), 0.012)
+      << describe(rs.back(), truth.back());
+  EXPECT_GT(shoulders(rl.back(), truth.back()), 0.02);
+}
+
 // Legs apart (0.12 rad each), stepping on the spot: the gap between them
 // is seen below the torso on every frame.
 PuppetParams stepping_legs_apart(int i) {
