@@ -2092,7 +2092,10 @@ bool Tracker::split_legs_below_crotch(const Point3f (&seg)[4][2]) {
 
 bool Tracker::estimate(bool init, PoseResult& out) {
   cur_ = prev_;
-  if (init) cur_.carried.fill(0);
+  if (init) {
+    cur_.carried.fill(0);
+    cur_.width_pending_n = 0;  // a new track's widths start afresh
+  }
   std::fill(active_.begin(), active_.end(), 1);
   if (!fit_head(init, out)) return false;
   if (!fit_torso(init, out)) return false;
