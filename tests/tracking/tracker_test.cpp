@@ -1595,14 +1595,9 @@ TEST(PickSectionAxis, RefusesACandidateTheTorsosSpreadDoesNotBack) {
 namespace hullcap {
 namespace {
 
-// The puppet with an elliptic chest (the studio's bodies have one; the
-// puppet's own torso is round), carved as four orthographic cameras on the
-// world's +-x and +-y axes carve it: a voxel stays if the body fills some
-// voxel of its row along x and some voxel of its row along y, so every
-// horizontal section of a body turned off those axes becomes a rectangle
-// aligned with them. The skin voxels stay the puppet's own.
-void elliptic_chest_two_view_hull(const GridSpec& g, const BodyPose& pose, double yaw,
-                                  SyntheticSets& s) {
+// Adds to hull an elliptic chest 0.26 m deep and 0.38 m wide about the
+// trunk's middle of pose, facing yaw (the puppet's own torso is round).
+void add_elliptic_chest(const GridSpec& g, const BodyPose& pose, double yaw, Occupancy& hull) {
   const Eigen::Vector3d c = 0.5 * (pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] +
                                    pose.joints[static_cast<std::size_t>(idx(Joint::kPelvis))]);
   const Eigen::Vector2d fwd(std::cos(yaw), std::sin(yaw));
@@ -1613,11 +1608,40 @@ void elliptic_chest_two_view_hull(const GridSpec& g, const BodyPose& pose, doubl
         const double f = q.head<2>().dot(fwd);
         const double l = q.x() * -fwd.y() + q.y() * fwd.x();
         if (f * f / (0.13 * 0.13) + l * l / (0.19 * 0.19) + q.z() * q.z() / (0.25 * 0.25) <= 1) {
-          s.hull.set(x, y, z);
+          hull.set(x, y, z);
         }
       }
     }
   }
+}
+
+// The surface voxels of s.hull again (occupied, fewer than 26 occupied neighbours).
+void surface_of_hull(const GridSpec& g, SyntheticSets& s) {
+  s.surface.clear();
+  for (std::uint32_t i : s.hull.indices()) {
+    const Eigen::Vector3i v = g.coords(i);
+    int n = 0;
+    for (int dz = -1; dz <= 1; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = v.x() + dx, y = v.y() + dy, z = v.z() + dz;
+          n += g.inside(x, y, z) && s.hull.get(x, y, z) ? 1 : 0;
+        }
+      }
+    }
+    if (n < 27) s.surface.push_back(i);
+  }
+}
+
+// The puppet with an elliptic chest (the studio's bodies have one; the
+// puppet's own torso is round), carved as four orthographic cameras on the
+// world's +-x and +-y axes carve it: a voxel stays if the body fills some
+// voxel of its row along x and some voxel of its row along y, so every
+// horizontal section of a body turned off those axes becomes a rectangle
+// aligned with them. The skin voxels stay the puppet's own.
+void elliptic_chest_two_view_hull(const GridSpec& g, const BodyPose& pose, double yaw,
+                                  SyntheticSets& s) {
+  add_elliptic_chest(g, pose, yaw, s.hull);
   std::vector<std::uint8_t> along_x(static_cast<std::size_t>(g.ny) * g.nz, 0);
   std::vector<std::uint8_t> along_y(static_cast<std::size_t>(g.nx) * g.nz, 0);
   for (std::uint32_t i : s.hull.indices()) {
@@ -1634,20 +1658,7 @@ void elliptic_chest_two_view_hull(const GridSpec& g, const BodyPose& pose, doubl
       }
     }
   }
-  s.surface.clear();
-  for (std::uint32_t i : s.hull.indices()) {
-    const Eigen::Vector3i v = g.coords(i);
-    int n = 0;
-    for (int dz = -1; dz <= 1; ++dz) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = v.x() + dx, y = v.y() + dy, z = v.z() + dz;
-          n += g.inside(x, y, z) && s.hull.get(x, y, z) ? 1 : 0;
-        }
-      }
-    }
-    if (n < 27) s.surface.push_back(i);
-  }
+  surface_of_hull(g, s);
 }
 
 // Per frame, the heading error (degrees) of D_l2r on the floor and whether
@@ -1740,36 +1751,8 @@ std::vector<double> turn_with_the_face_behind(int recover_frames) {
     p.arm_abduction = {raise, raise};
     const BodyPose pose = puppet_pose(p);
     voxelise_body(pose, g, f.sets, no_face);
-    // The chest: an ellipse 0.26 m deep and 0.38 m wide about the trunk's middle.
-    const Eigen::Vector3d c = 0.5 * (pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] +
-                                     pose.joints[static_cast<std::size_t>(idx(Joint::kPelvis))]);
-    const Eigen::Vector2d fwd(std::cos(p.yaw), std::sin(p.yaw));
-    for (int z = 0; z < g.nz; ++z) {
-      for (int y = 0; y < g.ny; ++y) {
-        for (int x = 0; x < g.nx; ++x) {
-          const Eigen::Vector3d q = g.centre(x, y, z) - c;
-          const double a = q.head<2>().dot(fwd);
-          const double b = q.x() * -fwd.y() + q.y() * fwd.x();
-          if (a * a / (0.13 * 0.13) + b * b / (0.19 * 0.19) + q.z() * q.z() / (0.25 * 0.25) <= 1) {
-            f.sets.hull.set(x, y, z);
-          }
-        }
-      }
-    }
-    f.sets.surface.clear();
-    for (std::uint32_t k : f.sets.hull.indices()) {
-      const Eigen::Vector3i v = g.coords(k);
-      int n = 0;
-      for (int dz = -1; dz <= 1; ++dz) {
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int x = v.x() + dx, y = v.y() + dy, z = v.z() + dz;
-            n += g.inside(x, y, z) && f.sets.hull.get(x, y, z) ? 1 : 0;
-          }
-        }
-      }
-      if (n < 27) f.sets.surface.push_back(k);
-    }
+    add_elliptic_chest(g, pose, p.yaw, f.sets.hull);
+    surface_of_hull(g, f.sets);
     // The face's skin as the puppet facing +x shows it (the head is a
     // sphere about the vertical: the same voxels, its skin turned).
     PuppetParams ahead = p;
