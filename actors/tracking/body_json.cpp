@@ -31,11 +31,18 @@ constexpr std::pair<const char*, double Anthropometry::*> kFields[] = {
     {"foot_reach", &Anthropometry::foot_reach},
 };
 
+// Signed fields (metres, in [-1, 1]); optional: a body file written before
+// them reads as 0.
+constexpr std::pair<const char*, double Anthropometry::*> kSignedFields[] = {
+    {"hip_forward", &Anthropometry::hip_forward},
+};
+
 }  // namespace
 
 nlohmann::ordered_json to_json(const Anthropometry& body) {
   nlohmann::ordered_json j;
   for (const auto& [name, member] : kFields) j[name] = body.*member;
+  for (const auto& [name, member] : kSignedFields) j[name] = body.*member;
   return j;
 }
 
@@ -52,6 +59,19 @@ Anthropometry anthropometry_from_json(const nlohmann::json& j, const std::string
     const double v = it->get<double>();
     if (!std::isfinite(v) || v < 0 || v > 10) {
       throw Error(fmt::format("{}: field '{}' must be in [0, 10] m, got {}", where, name, v));
+    }
+    body.*member = v;
+  }
+  for (const auto& [name, member] : kSignedFields) {
+    const auto it = j.find(name);
+    if (it == j.end()) continue;
+    if (!it->is_number()) {
+      throw Error(fmt::format("{}: field '{}' must be a number (metres), got {}", where, name,
+                              it->type_name()));
+    }
+    const double v = it->get<double>();
+    if (!std::isfinite(v) || v < -1 || v > 1) {
+      throw Error(fmt::format("{}: field '{}' must be in [-1, 1] m, got {}", where, name, v));
     }
     body.*member = v;
   }

@@ -82,7 +82,7 @@ BodyPose puppet_pose(const PuppetParams& pp) {
     wrist = J(j, el) + df * pp.forearm * h;
     J(j, ha) = wrist + df * 0.03 * h;
     finger = wrist + df * 0.06 * h;
-    J(j, hi) = Vec3(0, side * 0.058 * h, hip_z);
+    J(j, hi) = Vec3(pp.hip_forward * h, side * 0.058 * h, hip_z);
     const Vec3 dt = limb_dir(pp.hip_flexion[i], pp.hip_abduction[i], side);
     J(j, kn) = J(j, hi) + dt * 0.25 * h;
     const Vec3 dc = limb_dir(pp.hip_flexion[i] - pp.knee_flexion[i], pp.hip_abduction[i], side);

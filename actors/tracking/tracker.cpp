@@ -134,6 +134,14 @@ void TrackerOptions::check() const {
   require(leg_reset_ratio == 0 || (leg_reset_ratio >= 1 && leg_reset_ratio <= 10),
           "leg_reset_ratio", "must be 0 (off) or in [1, 10] (thigh lengths)");
   require(hip_prior_weight >= 0 && hip_prior_weight <= 1, "hip_prior_weight", "must be in [0, 1]");
+  require(hip_forward_max_tilt > 0 && hip_forward_max_tilt <= 1.6, "hip_forward_max_tilt",
+          "must be in (0, 1.6] rad");
+  require(hip_forward_gap_ratio >= 0 && hip_forward_gap_ratio < 0.2, "hip_forward_gap_ratio",
+          "must be in [0, 0.2) (of L_stat)");
+  require(hip_forward_slab_ratio > 0 && hip_forward_slab_ratio < 0.2, "hip_forward_slab_ratio",
+          "must be in (0, 0.2) (of L_stat)");
+  require(hip_forward_max_ratio > 0 && hip_forward_max_ratio < 0.2, "hip_forward_max_ratio",
+          "must be in (0, 0.2) (of L_stat)");
   require(foot_plant_frames >= 0 && foot_plant_frames <= 100, "foot_plant_frames",
           "must be in [0, 100] (0 = off)");
   require(foot_still_step > 0 && foot_still_step < 0.5, "foot_still_step",
@@ -313,6 +321,14 @@ void Tracker::set_body(double stature) {
     body_.pelvis_drop = body_.crotch_drop - o.pelvis_above_crotch_ratio * stature;
     body_.hip_drop = body_.crotch_drop - o.hip_above_crotch_ratio * stature;
   }
+  body_.hip_forward = 0;
+  if (o.measure_hip_forward && hip_forwards_.size() >= 8) {
+    tmp_widths_ = hip_forwards_;
+    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
+    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+    const double cap = o.hip_forward_max_ratio * stature;
+    body_.hip_forward = std::clamp(*q, -cap, cap);
+  }
   body_.foot_reach = 0;
   if (o.pointed_foot_fraction > 0 && foot_reaches_.size() >= 8) {
     tmp_widths_ = foot_reaches_;
@@ -321,7 +337,7 @@ void Tracker::set_body(double stature) {
     body_.foot_reach = *q;
   }
   if (o.leg_length_quantile > 0 && body_.crotch_drop > 0 && feet_local_.size() >= 8) {
-    const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, 0);
+    const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, body_.hip_forward);
     tmp_widths_.clear();
     for (const Vec3& f : feet_local_) tmp_widths_.push_back((f - hip).norm());
     const auto q = tmp_widths_.begin() +
@@ -332,7 +348,7 @@ void Tracker::set_body(double stature) {
     body_.calf = leg * o.calf_ratio / (o.thigh_ratio + o.calf_ratio);
   }
   if (o.measure_thigh && body_.crotch_drop > 0 && knees_local_.size() >= 8) {
-    const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, 0);
+    const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, body_.hip_forward);
     tmp_widths_.clear();
     for (const Vec3& k : knees_local_) tmp_widths_.push_back((k - hip).norm());
     const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
@@ -1870,6 +1886,32 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
       const Vec3 f = foot - cur_.b;
       feet_local_.emplace_back(f.dot(cur_.t2d), out_sign * f.dot(cur_.l2r), f.dot(cur_.b2f));
     }
+    if (measuring_ && options_.measure_hip_forward && body_.crotch_drop > 0) {
+      // How far the hips lie ahead of the torso's axis, which the axis does
+      // not tell (a skeleton's hip joints may lie ahead of its spine): on
+      // the line from the knee through the thigh's top below the crotch
+      // (clear of the torso's voxels), at the thigh's length. Upright
+      // thighs only: a swinging leg's knee is the least certain, and its
+      // line tilts with the stride.
+      const double h = body_.stature;
+      const auto d0 = static_cast<float>(body_.crotch_drop + options_.hip_forward_gap_ratio * h);
+      const auto d1 = static_cast<float>(d0 + options_.hip_forward_slab_ratio * h);
+      const Point3f bf = cur_.b.cast<float>();
+      const Point3f df = cur_.t2d.cast<float>();
+      Vec3 sum = Vec3::Zero();
+      std::size_t n = 0;
+      for (std::uint32_t k : thigh) {
+        const float d = (pts_[k] - bf).dot(df);
+        if (d < d0 || d > d1) continue;
+        sum += pts_[k].cast<double>();
+        ++n;
+      }
+      const Vec3 along = unit_or(sum / std::max<double>(1.0, static_cast<double>(n)) - knee, up);
+      if (n >= min_c && along.dot(up) > std::cos(options_.hip_forward_max_tilt)) {
+        const Vec3 on_line = knee + along * body_.thigh;
+        hip_forwards_.push_back((on_line - prior).dot(cur_.b2f) + body_.hip_forward);
+      }
+    }
     const double w = options_.hip_prior_weight;
     const Vec3 target = (1 - w) * hip_far + w * prior;
     J(cur_.j, hip_j) = knee + unit_or(target - knee, up) * body_.thigh;
@@ -1983,7 +2025,8 @@ void Tracker::update_plants() {
 
 Eigen::Vector3d Tracker::hip_prior(bool right) const {
   const double hs = right ? options_.hip_half_width_ratio : -options_.hip_half_width_ratio;
-  return cur_.b + cur_.t2d * body_.hip_drop + cur_.l2r * hs * body_.stature;
+  return cur_.b + cur_.t2d * body_.hip_drop + cur_.l2r * hs * body_.stature +
+         cur_.b2f * body_.hip_forward;
 }
 
 bool Tracker::legs_lost() const {
@@ -2109,6 +2152,7 @@ bool Tracker::estimate(bool init, PoseResult& out) {
   }
   const std::size_t knees_before = knees_local_.size();
   const std::size_t feet_before = feet_local_.size();
+  const std::size_t hips_before = hip_forwards_.size();
   if (!fit_legs(init, out)) return false;
   if (!init && legs_lost()) {
     // Found again from the foot components, as at initialisation (which
@@ -2128,6 +2172,7 @@ bool Tracker::estimate(bool init, PoseResult& out) {
       // samples were taken from them).
       knees_local_.resize(knees_before);
       feet_local_.resize(feet_before);
+      hip_forwards_.resize(hips_before);
       // No motion to predict the next frame's legs from (leg_prediction).
       for (Joint k : {Joint::kHipL, Joint::kKneeL, Joint::kFootL, Joint::kHipR, Joint::kKneeR,
                       Joint::kFootR}) {
@@ -2187,6 +2232,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
       arm_totals_.fill(0);
       arm_frames_ = 0;
       crotch_drops_.clear();
+      hip_forwards_.clear();
       knees_local_.clear();
       feet_local_.clear();
       foot_reaches_.clear();

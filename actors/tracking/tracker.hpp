@@ -166,6 +166,18 @@ struct TrackerOptions {
   double hip_prior_weight = 1.0;       // 0 = the paper
   double hip_drop_ratio = 0.065;       // prior: hips this far below the pelvis along D_t2d
   double hip_half_width_ratio = 0.06;  // prior: and this far to either side along D_l2r
+  // Measure how far the hips lie ahead of the torso's axis (along D_b2f)
+  // over the refine frames, and move the hips' prior by it (off: on the
+  // axis). Per frame, on each upright thigh (within hip_forward_max_tilt of
+  // D_t2d): the line from the knee through the centroid of the thigh's
+  // voxels in a slab hip_forward_slab_ratio deep from hip_forward_gap_ratio
+  // below the measured crotch (/ L_stat), at the thigh's length. The
+  // median, at most hip_forward_max_ratio (/ L_stat) either way.
+  bool measure_hip_forward = true;
+  double hip_forward_max_tilt = 0.25;  // rad
+  double hip_forward_gap_ratio = 0.01;
+  double hip_forward_slab_ratio = 0.06;
+  double hip_forward_max_ratio = 0.03;
   // Measure the crotch (the top of the gap between the legs, below the torso
   // axis) over the refine frames and place the pelvis and the hips' prior
   // from it, instead of from B by pelvis_ratio and hip_drop_ratio; and the
@@ -422,6 +434,7 @@ struct Anthropometry {
   double hand_to_elbow = 0;        // hand centre to elbow
   double pelvis_drop = 0;          // B to the pelvis along D_t2d
   double hip_drop = 0;             // B to the hips' prior along D_t2d
+  double hip_forward = 0;          // the hips' prior ahead of the torso axis along D_b2f (signed)
   double crotch_drop = 0;          // B to the crotch along D_t2d (0 = not measured)
   double foot_reach = 0;           // a flat foot's reach from the shank's axis (0 = not measured)
 };
@@ -582,6 +595,7 @@ class Tracker {
   std::array<long, kArmUpper.size() * kArmLower.size()> arm_totals_{};
   int arm_frames_ = 0;
   std::vector<double> crotch_drops_;  // crotch_extent() over the refine frames
+  std::vector<double> hip_forwards_;  // the thighs' hips ahead of the prior, refine frames
   // Knees in the torso frame (along D_t2d from B, outwards, forwards) over
   // the refine frames, for the thigh length from the hips' prior.
   std::vector<Eigen::Vector3d> knees_local_;

@@ -28,6 +28,7 @@ Anthropometry some_body() {
   b.hip_drop = 0.49;
   b.crotch_drop = 0.6;
   b.foot_reach = 0.11;
+  b.hip_forward = -0.02;
   return b;
 }
 
@@ -52,6 +53,7 @@ TEST(BodyJson, RoundTripsEveryField) {
   EXPECT_EQ(to_json(r), to_json(b));
   EXPECT_EQ(r.crotch_drop, 0.6);
   EXPECT_EQ(r.foot_reach, 0.11);
+  EXPECT_EQ(r.hip_forward, -0.02);
   // A bare body file, and a summary.json's body pass.
   EXPECT_EQ(to_json(read_body_file(write("bare.json", to_json(b).dump()))), to_json(b));
   nlohmann::json summary;
@@ -63,6 +65,14 @@ TEST(BodyJson, RoundTripsEveryField) {
   given["latency"] = nlohmann::json::object();
   given["known_body"] = to_json(b);
   EXPECT_EQ(to_json(read_body_file(write("given.json", given.dump()))), to_json(b));
+}
+
+TEST(BodyJson, ReadsABodyFileWrittenBeforeTheSignedFieldsAsZero) {
+  nlohmann::json j = to_json(some_body());
+  j.erase("hip_forward");
+  const Anthropometry r = read_body_file(write("older.json", j.dump()));
+  EXPECT_EQ(r.hip_forward, 0);
+  EXPECT_EQ(r.foot_reach, 0.11);
 }
 
 TEST(BodyJson, BadFilesNameTheFileAndTheField) {
@@ -81,6 +91,14 @@ TEST(BodyJson, BadFilesNameTheFileAndTheField) {
   j["thigh"] = -0.3;
   e = error_of(write("negative.json", j.dump()));
   EXPECT_NE(e.find("field 'thigh' must be in [0, 10] m"), std::string::npos) << e;
+
+  j = to_json(some_body());
+  j["hip_forward"] = 1.5;
+  e = error_of(write("forward.json", j.dump()));
+  EXPECT_NE(e.find("field 'hip_forward' must be in [-1, 1] m"), std::string::npos) << e;
+  j["hip_forward"] = "ahead";
+  e = error_of(write("forward_type.json", j.dump()));
+  EXPECT_NE(e.find("field 'hip_forward' must be a number"), std::string::npos) << e;
 
   j = to_json(some_body());
   j["stature"] = 0;

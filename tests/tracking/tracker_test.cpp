@@ -835,6 +835,48 @@ PuppetParams stepping_legs_apart(int i) {
   return p;
 }
 
+TEST(Tracker, MeasuresHowFarTheHipsLieAheadOfTheSpine) {
+  // The puppet's hip joints lie 5 cm ahead of its spine (as the CMU mb
+  // skeletons' do), where the hips' prior on the torso frame puts them on
+  // its axis. Measured from the upright thighs over the refine frames
+  // (measure_hip_forward), the prior moves to them.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p = stepping_legs_apart(i);
+    p.hip_forward = 0.03;
+    return p;
+  };
+  // How far ahead of the puppet's (facing +x) the hips are, on average.
+  const auto hips = [](const PoseResult& r, const BodyPose& t) {
+    double ahead = 0;
+    for (Joint k : {Joint::kHipL, Joint::kHipR}) {
+      const auto i = static_cast<std::size_t>(idx(k));
+      ahead += 0.5 * (r.joints[i].x() - t.joints[i].x());
+    }
+    return ahead;
+  };
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 40, script, &truth);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+  TrackerOptions o;
+  o.measure_hip_forward = false;
+  Tracker axis(o);
+  const auto ra = run(axis, g, 40, script);
+  ASSERT_EQ(ra.back().state, TrackState::kTracking);
+  std::printf(
+      "  hips ahead of the puppet's: measured %.3f m (hip_forward %.3f m), on the axis %.3f m\n",
+      hips(rs.back(), truth.back()), rs.back().body.hip_forward, hips(ra.back(), truth.back()));
+  EXPECT_GT(rs.back().body.hip_forward, 0.03);
+  EXPECT_LT(std::abs(hips(rs.back(), truth.back())), 0.015) << describe(rs.back(), truth.back());
+  EXPECT_LT(hips(ra.back(), truth.back()), -0.03);
+  // Hips on the spine measure no offset.
+  Tracker plain;
+  const auto rp = run(plain, g, 40, stepping_legs_apart);
+  ASSERT_EQ(rp.back().state, TrackState::kTracking);
+  EXPECT_LT(std::abs(rp.back().body.hip_forward), 0.015);
+}
+
 TEST(Tracker, StartsWithAKnownBodyFromAnEarlierPass) {
   // A body measured over a whole refine period (legs apart: the crotch is
   // seen), handed to a fresh tracker of the same frames: its first frame
@@ -1185,6 +1227,9 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.width_mirror_margin = -0.1; },
                    +[](TrackerOptions& x) { x.width_recover_frames = -1; },
                    +[](TrackerOptions& x) { x.width_recover_step = 0; },
+                   +[](TrackerOptions& x) { x.hip_forward_max_tilt = 0; },
+                   +[](TrackerOptions& x) { x.hip_forward_slab_ratio = 0; },
+                   +[](TrackerOptions& x) { x.hip_forward_max_ratio = 0.3; },
                    +[](TrackerOptions& x) { x.recover_perp = 1; }}) {
     o = {};
     bad(o);
