@@ -874,6 +874,7 @@ TEST(Tracker, MeasuresHowFarTheHipsLieAheadOfTheSpine) {
   Tracker plain;
   const auto rp = run(plain, g, 40, stepping_legs_apart);
   ASSERT_EQ(rp.back().state, TrackState::kTracking);
+  std::printf("  hips on the spine: hip_forward %.3f m\n", rp.back().body.hip_forward);
   EXPECT_LT(std::abs(rp.back().body.hip_forward), 0.015);
 }
 
