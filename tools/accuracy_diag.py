@@ -13,6 +13,10 @@
       per joint: median and 90th-percentile error, the mean signed error in the
       truth's body frame (f = forward, l = subject's left, u = up) and the mean
       error left once that bias is removed (mm)
+  tools/accuracy_diag.py offsets OUT
+      per clip: the MPJPE, and what is left of it once each joint's mean error
+      over the clip (in the truth's body frame) is removed: how much of the error
+      is a constant offset per performer and skeleton rather than per frame (mm)
   tools/accuracy_diag.py tail OUT
       per clip and joint, the share of in-volume frames whose error is over 100 mm
       (or that have no estimate): where PCK@100 is lost
@@ -147,29 +151,76 @@ def percentile(v, q):
     return v[min(len(v) - 1, int(q * len(v)))] if v else 0.0
 
 
+def body_frame_errors(t, p):
+    """Each joint's error (mm) in the truth's body frame: forward, subject's left, up."""
+    T = t["joints"]
+    up = unit(sub(T["neck"], T["pelvis"]))
+    lat = sub(T["shoulder_l"], T["shoulder_r"])
+    lat = unit([lat[i] - up[i] * dot(lat, up) for i in range(3)])
+    fwd = cross(lat, up)
+    out = {}
+    for j in JOINTS:
+        e = sub(p["joints"][j], T[j])
+        out[j] = [1000 * dot(e, fwd), 1000 * dot(e, lat), 1000 * dot(e, up)]
+    return out
+
+
+def mean_vector(v):
+    return [sum(e[i] for e in v) / len(v) for i in range(3)]
+
+
 def cmd_bias(a):
     acc = {j: [] for j in JOINTS}
     for name, t, p in pairs(a.out, a.work):
         if (a.clip and a.clip not in name) or not p.get("joints"):
             continue
-        T = t["joints"]
-        up = unit(sub(T["neck"], T["pelvis"]))
-        lat = sub(T["shoulder_l"], T["shoulder_r"])
-        lat = unit([lat[i] - up[i] * dot(lat, up) for i in range(3)])
-        fwd = cross(lat, up)
-        for j in JOINTS:
-            e = sub(p["joints"][j], T[j])
-            acc[j].append([1000 * dot(e, fwd), 1000 * dot(e, lat), 1000 * dot(e, up)])
+        for j, e in body_frame_errors(t, p).items():
+            acc[j].append(e)
     print(f"{'joint':11s} {'med':>5s} {'p90':>5s} {'f':>6s} {'l':>6s} {'u':>6s} {'resid':>6s}  (mm)")
     for j in JOINTS:
         v = acc[j]
         if not v:
             continue
         n = [norm(e) for e in v]
-        b = [sum(e[i] for e in v) / len(v) for i in range(3)]
+        b = mean_vector(v)
         r = sum(norm(sub(e, b)) for e in v) / len(v)
         print(f"{j:11s} {percentile(n, 0.5):5.0f} {percentile(n, 0.9):5.0f} "
               f"{b[0]:6.0f} {b[1]:6.0f} {b[2]:6.0f} {r:6.0f}")
+
+
+def cmd_offsets(a):
+    # Per clip: the MPJPE, and the MPJPE left once each joint's mean error over
+    # the clip (in the truth's body frame) is removed: the share of the error
+    # that is a constant per performer and skeleton (body measurements, where a
+    # skeleton puts its joints) rather than per frame.
+    per = {}
+    for name, t, p in pairs(a.out, a.work):
+        if not p.get("joints"):
+            continue
+        c = per.setdefault(name, {j: [] for j in JOINTS})
+        for j, e in body_frame_errors(t, p).items():
+            c[j].append(e)
+    joint_raw = {j: [] for j in JOINTS}
+    joint_left = {j: [] for j in JOINTS}
+    clip_raw, clip_left = [], []
+    print(f"{'clip':16s} {'MPJPE':>7s} {'offsets removed':>16s}  (mm)")
+    for name, c in per.items():
+        raw, left = [], []
+        for j, v in c.items():
+            b = mean_vector(v)
+            raw.append(sum(norm(e) for e in v) / len(v))
+            left.append(sum(norm(sub(e, b)) for e in v) / len(v))
+            joint_raw[j].append(raw[-1])
+            joint_left[j].append(left[-1])
+        clip_raw.append(sum(raw) / len(raw))
+        clip_left.append(sum(left) / len(left))
+        print(f"{name[:16]:16s} {clip_raw[-1]:7.1f} {clip_left[-1]:16.1f}")
+    if clip_raw:
+        print(f"{'mean':16s} {sum(clip_raw) / len(clip_raw):7.2f} "
+              f"{sum(clip_left) / len(clip_left):16.2f}")
+        print("per joint, mean over clips: " + " ".join(
+            f"{j} {sum(joint_raw[j]) / len(joint_raw[j]):.0f}/"
+            f"{sum(joint_left[j]) / len(joint_left[j]):.0f}" for j in JOINTS))
 
 
 def cmd_tail(a):
@@ -273,6 +324,8 @@ def main():
     b = sp.add_parser("bias")
     b.add_argument("out")
     b.add_argument("--clip", default="")
+    o = sp.add_parser("offsets")
+    o.add_argument("out")
     t = sp.add_parser("tail")
     t.add_argument("out")
     f = sp.add_parser("frames")
@@ -283,8 +336,8 @@ def main():
     e = sp.add_parser("elbows")
     e.add_argument("out")
     a = ap.parse_args()
-    {"run": cmd_run, "bias": cmd_bias, "tail": cmd_tail, "frames": cmd_frames,
-     "elbows": cmd_elbows}[a.cmd](a)
+    {"run": cmd_run, "bias": cmd_bias, "offsets": cmd_offsets, "tail": cmd_tail,
+     "frames": cmd_frames, "elbows": cmd_elbows}[a.cmd](a)
 
 
 if __name__ == "__main__":
