@@ -172,7 +172,8 @@ struct TrackerOptions {
   // D_t2d): the line from the knee through the centroid of the thigh's
   // voxels in a slab hip_forward_slab_ratio deep from hip_forward_gap_ratio
   // below the measured crotch (/ L_stat), at the thigh's length. The
-  // median, at most hip_forward_max_ratio (/ L_stat) either way.
+  // median of at least 8 such samples (fewer: 0), at most
+  // hip_forward_max_ratio (/ L_stat) either way.
   bool measure_hip_forward = true;
   double hip_forward_max_tilt = 0.25;  // rad
   double hip_forward_gap_ratio = 0.01;
