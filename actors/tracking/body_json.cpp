@@ -37,6 +37,21 @@ constexpr std::pair<const char*, double Anthropometry::*> kSignedFields[] = {
     {"hip_forward", &Anthropometry::hip_forward},
 };
 
+// A field's number, in [lo, hi] metres; the error names where and the field.
+double field_value(const nlohmann::json& value, const std::string& where, const char* name,
+                   double lo, double hi) {
+  if (!value.is_number()) {
+    throw Error(fmt::format("{}: field '{}' must be a number (metres), got {}", where, name,
+                            value.type_name()));
+  }
+  const double v = value.get<double>();
+  if (!std::isfinite(v) || v < lo || v > hi) {
+    throw Error(
+        fmt::format("{}: field '{}' must be in [{}, {}] m, got {}", where, name, lo, hi, v));
+  }
+  return v;
+}
+
 }  // namespace
 
 nlohmann::ordered_json to_json(const Anthropometry& body) {
@@ -52,28 +67,11 @@ Anthropometry anthropometry_from_json(const nlohmann::json& j, const std::string
   for (const auto& [name, member] : kFields) {
     const auto it = j.find(name);
     if (it == j.end()) throw Error(fmt::format("{}: missing field '{}' (metres)", where, name));
-    if (!it->is_number()) {
-      throw Error(fmt::format("{}: field '{}' must be a number (metres), got {}", where, name,
-                              it->type_name()));
-    }
-    const double v = it->get<double>();
-    if (!std::isfinite(v) || v < 0 || v > 10) {
-      throw Error(fmt::format("{}: field '{}' must be in [0, 10] m, got {}", where, name, v));
-    }
-    body.*member = v;
+    body.*member = field_value(*it, where, name, 0, 10);
   }
   for (const auto& [name, member] : kSignedFields) {
     const auto it = j.find(name);
-    if (it == j.end()) continue;
-    if (!it->is_number()) {
-      throw Error(fmt::format("{}: field '{}' must be a number (metres), got {}", where, name,
-                              it->type_name()));
-    }
-    const double v = it->get<double>();
-    if (!std::isfinite(v) || v < -1 || v > 1) {
-      throw Error(fmt::format("{}: field '{}' must be in [-1, 1] m, got {}", where, name, v));
-    }
-    body.*member = v;
+    if (it != j.end()) body.*member = field_value(*it, where, name, -1, 1);
   }
   if (!(body.stature > 0)) throw Error(fmt::format("{}: field 'stature' must be > 0 m", where));
   return body;

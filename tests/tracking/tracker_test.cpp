@@ -788,6 +788,16 @@ TEST(Tracker, FollowsTheHeadOnABentNeck) {
   EXPECT_LT(joint_error(rs.back(), truth.back(), idx(Joint::kHeadTop)), 0.025);
 }
 
+// How far ahead of the puppet's (facing +x) a pair of joints is, on average.
+double pair_ahead(const PoseResult& r, const BodyPose& t, Joint a, Joint b) {
+  double ahead = 0;
+  for (Joint k : {a, b}) {
+    const auto i = static_cast<std::size_t>(idx(k));
+    ahead += 0.5 * (r.joints[i].x() - t.joints[i].x());
+  }
+  return ahead;
+}
+
 TEST(Tracker, PlacesTheShouldersAtTheChestsDepthUnderAHeadCarriedForward) {
   // The head and neck bent forward by 0.5 rad carry the Head joint (B) 5 cm
   // ahead of the chest: shoulders level with B lie 2.5 cm ahead of the
@@ -800,14 +810,8 @@ TEST(Tracker, PlacesTheShouldersAtTheChestsDepthUnderAHeadCarriedForward) {
     p.neck_flexion = std::clamp(0.05 * (i - 10), 0.0, 0.5);
     return p;
   };
-  // How far ahead of the puppet's (facing +x) the shoulders are, on average.
   const auto shoulders = [](const PoseResult& r, const BodyPose& t) {
-    double ahead = 0;
-    for (Joint k : {Joint::kShoulderL, Joint::kShoulderR}) {
-      const auto i = static_cast<std::size_t>(idx(k));
-      ahead += 0.5 * (r.joints[i].x() - t.joints[i].x());
-    }
-    return ahead;
+    return pair_ahead(r, t, Joint::kShoulderL, Joint::kShoulderR);
   };
   Tracker tracker(puppet_shoulders());
   std::vector<BodyPose> truth;
@@ -846,14 +850,8 @@ TEST(Tracker, MeasuresHowFarTheHipsLieAheadOfTheSpine) {
     p.hip_forward = 0.03;
     return p;
   };
-  // How far ahead of the puppet's (facing +x) the hips are, on average.
   const auto hips = [](const PoseResult& r, const BodyPose& t) {
-    double ahead = 0;
-    for (Joint k : {Joint::kHipL, Joint::kHipR}) {
-      const auto i = static_cast<std::size_t>(idx(k));
-      ahead += 0.5 * (r.joints[i].x() - t.joints[i].x());
-    }
-    return ahead;
+    return pair_ahead(r, t, Joint::kHipL, Joint::kHipR);
   };
   Tracker tracker;
   std::vector<BodyPose> truth;
