@@ -77,6 +77,40 @@ BENCHMARK(BM_TrackerUpdate)
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0);
 
+// The first frames of a track: initialisation, then the refine frames, on
+// which the body is measured (stature, shoulders, arm pairs, crotch, hips),
+// each scoring more than a tracked frame does. The track is reset (as a lost
+// track is) every refine_frames + 1 frames; times are per frame.
+void BM_TrackerRefineFrames(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const GridSpec g = GridSpec::default_volume(n);
+  const auto& frames = walk(n);
+  const TrackerOptions o;
+  const int count = o.refine_frames + 1;
+  Tracker tracker(o);
+  int i = 0;
+  int tracked = 0;
+  for (auto _ : state) {
+    if (i == count) {
+      tracker.reset();
+      i = 0;
+    }
+    const SyntheticSets& f = frames[static_cast<std::size_t>(i % 30)];
+    const PoseResult r = tracker.update(TrackerInput{g, &f.hull, f.surface, f.skin, i, {}});
+    tracked += r.state == TrackState::kTracking ? 1 : 0;
+    benchmark::DoNotOptimize(r.joints);
+    ++i;
+  }
+  state.counters["tracked_fraction"] =
+      static_cast<double>(tracked) / std::max<double>(1, static_cast<double>(state.iterations()));
+}
+BENCHMARK(BM_TrackerRefineFrames)
+    ->ArgNames({"grid"})
+    ->Arg(128)
+    ->Arg(64)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0);
+
 void BM_ComponentsOfTheHull(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const GridSpec g = GridSpec::default_volume(n);
