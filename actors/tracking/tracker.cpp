@@ -234,40 +234,6 @@ void Tracker::set_body(double stature) {
   body_.reach = o.reach_ratio * stature;
   body_.shoulder_half_width = o.shoulder_half_width_ratio * stature;
   body_.hand_to_elbow = o.hand_to_elbow_ratio > 0 ? o.hand_to_elbow_ratio * stature : body_.forearm;
-  if (o.measure_arms && arm_frames_ >= 10) {
-    // The upper arm and forearm lengths whose elbow circles held the most
-    // limb voxels over the refine frames; ties (straight arms say nothing
-    // about the split) go to the lengths nearest the fixed ratios.
-    int best = -1;
-    double best_d = 0;
-    for (std::size_t i = 0; i < arm_totals_.size(); ++i) {
-      const double du = kArmUpper[i / kArmLower.size()] - o.arm_ratio;
-      const double dl = kArmLower[i % kArmLower.size()] - o.hand_to_elbow_ratio;
-      const double dd = du * du + dl * dl;
-      if (best < 0 || arm_totals_[i] > arm_totals_[static_cast<std::size_t>(best)] ||
-          (arm_totals_[i] == arm_totals_[static_cast<std::size_t>(best)] && dd < best_d)) {
-        best = static_cast<int>(i);
-        best_d = dd;
-      }
-    }
-    // The fixed ratios' own pair (the nearest candidate) keeps its place
-    // unless another holds at least one more sample per frame on average:
-    // hull voxels around a straight arm fit a slightly longer pair as well.
-    std::size_t fixed = 0;
-    double fixed_d = std::numeric_limits<double>::max();
-    for (std::size_t i = 0; i < arm_totals_.size(); ++i) {
-      const double du = kArmUpper[i / kArmLower.size()] - o.arm_ratio;
-      const double dl = kArmLower[i % kArmLower.size()] - o.hand_to_elbow_ratio;
-      if (du * du + dl * dl < fixed_d) {
-        fixed_d = du * du + dl * dl;
-        fixed = i;
-      }
-    }
-    auto b = static_cast<std::size_t>(best);
-    if (arm_totals_[b] < arm_totals_[fixed] + arm_frames_) b = fixed;
-    body_.arm = kArmUpper[b / kArmLower.size()] * stature;
-    body_.hand_to_elbow = kArmLower[b % kArmLower.size()] * stature;
-  }
   if (o.measure_shoulders && !shoulder_widths_.empty()) {
     // A low quantile: the hull only grows a side (an arm held out, a hand on
     // the hip), so the narrowest frames are the nearest to the shoulders.
@@ -280,6 +246,52 @@ void Tracker::set_body(double stature) {
     std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
     body_.shoulder_half_width =
         std::clamp(*q - o.shoulder_surface_ratio * stature, 0.04 * stature, 0.2 * stature);
+  }
+  if (o.measure_arms && arm_frames_ >= 10) {
+    // The pairs' totals at the shoulders' half width (measured above, or the
+    // fixed ratio), between the two nearest widths they were scored at.
+    const double wr =
+        std::clamp(body_.shoulder_half_width / stature, kArmWidths.front(), kArmWidths.back());
+    std::size_t w0 = 0;
+    while (w0 + 2 < kArmWidths.size() && kArmWidths[w0 + 1] < wr) ++w0;
+    const double t = (wr - kArmWidths[w0]) / (kArmWidths[w0 + 1] - kArmWidths[w0]);
+    std::array<double, kArmUpper.size() * kArmLower.size()> totals{};
+    for (std::size_t i = 0; i < totals.size(); ++i) {
+      totals[i] = (1 - t) * static_cast<double>(arm_totals_[w0][i]) +
+                  t * static_cast<double>(arm_totals_[w0 + 1][i]);
+    }
+    // The upper arm and forearm lengths whose elbow circles held the most
+    // limb voxels over the refine frames; ties (straight arms say nothing
+    // about the split) go to the lengths nearest the fixed ratios.
+    int best = -1;
+    double best_d = 0;
+    for (std::size_t i = 0; i < totals.size(); ++i) {
+      const double du = kArmUpper[i / kArmLower.size()] - o.arm_ratio;
+      const double dl = kArmLower[i % kArmLower.size()] - o.hand_to_elbow_ratio;
+      const double dd = du * du + dl * dl;
+      if (best < 0 || totals[i] > totals[static_cast<std::size_t>(best)] ||
+          (totals[i] == totals[static_cast<std::size_t>(best)] && dd < best_d)) {
+        best = static_cast<int>(i);
+        best_d = dd;
+      }
+    }
+    // The fixed ratios' own pair (the nearest candidate) keeps its place
+    // unless another holds at least one more sample per frame on average:
+    // hull voxels around a straight arm fit a slightly longer pair as well.
+    std::size_t fixed = 0;
+    double fixed_d = std::numeric_limits<double>::max();
+    for (std::size_t i = 0; i < totals.size(); ++i) {
+      const double du = kArmUpper[i / kArmLower.size()] - o.arm_ratio;
+      const double dl = kArmLower[i % kArmLower.size()] - o.hand_to_elbow_ratio;
+      if (du * du + dl * dl < fixed_d) {
+        fixed_d = du * du + dl * dl;
+        fixed = i;
+      }
+    }
+    auto b = static_cast<std::size_t>(best);
+    if (totals[b] < totals[fixed] + arm_frames_) b = fixed;
+    body_.arm = kArmUpper[b / kArmLower.size()] * stature;
+    body_.hand_to_elbow = kArmLower[b % kArmLower.size()] * stature;
   }
   body_.shoulder_drop = o.shoulder_drop_ratio * stature;
   if (o.measure_shoulder_drop && !shoulder_tops_.empty()) {
@@ -498,6 +510,7 @@ void Tracker::shoulder_tops(ShoulderTops& out) const {
 
 bool Tracker::load(const TrackerInput& in, PoseResult& out) {
   grid_ = in.grid;
+  voxel_size_ = grid_.voxel_size();
   ids_.clear();
   if (options_.use_hull && in.hull != nullptr) {
     HULLCAP_CHECK(in.hull->spec() == in.grid, "tracker input: hull grid differs from input grid");
@@ -1442,8 +1455,13 @@ void Tracker::carry(Joint k, bool seen) {
 // ------------------------------------------------------------ shoulders ---
 
 bool Tracker::limb_voxel(const Vec3& p) const {
-  Eigen::Vector3i v;
-  return grid_.locate(p, &v) && limb_occ_.get(v.x(), v.y(), v.z());
+  // GridSpec::locate's arithmetic, with the frame's voxel size kept: the arm
+  // pairs' scoring makes some 10^5 of these per refine frame.
+  const Vec3 f = (p - grid_.min).cwiseQuotient(voxel_size_);
+  const int x = static_cast<int>(std::floor(f.x()));
+  const int y = static_cast<int>(std::floor(f.y()));
+  const int z = static_cast<int>(std::floor(f.z()));
+  return grid_.inside(x, y, z) && limb_occ_.get(x, y, z);
 }
 
 int Tracker::arm_score(const Vec3& shoulder, const Vec3& elbow, const Vec3& hand) const {
@@ -1597,14 +1615,17 @@ void Tracker::fit_shoulders() {
     const double h = body_.stature;
     for (int side = 0; side < 2; ++side) {
       const bool right = side == 1;
-      const Vec3 prior = cur_.b + cur_.t2d * drop + cur_.l2r * (right ? half : -half);
+      const Vec3 centre = cur_.b + cur_.t2d * drop;
       const Vec3& hand = J(cur_.j, right ? Joint::kHandR : Joint::kHandL);
       const Vec3& guess = J(cur_.j, right ? Joint::kElbowR : Joint::kElbowL);
-      for (std::size_t i = 0; i < arm_totals_.size(); ++i) {
-        int sc = 0;
-        elbow_on_circle(prior, hand, guess, right ? cur_.l2r : Vec3(-cur_.l2r), &sc,
-                        kArmUpper[i / kArmLower.size()] * h, kArmLower[i % kArmLower.size()] * h);
-        arm_totals_[i] += sc;
+      for (std::size_t w = 0; w < kArmWidths.size(); ++w) {
+        const Vec3 at = centre + cur_.l2r * ((right ? 1 : -1) * kArmWidths[w] * h);
+        for (std::size_t i = 0; i < arm_totals_[w].size(); ++i) {
+          int sc = 0;
+          elbow_on_circle(at, hand, guess, right ? cur_.l2r : Vec3(-cur_.l2r), &sc,
+                          kArmUpper[i / kArmLower.size()] * h, kArmLower[i % kArmLower.size()] * h);
+          arm_totals_[w][i] += sc;
+        }
       }
     }
     ++arm_frames_;
@@ -2229,7 +2250,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
       shoulder_widths_.clear();
       shoulder_widths_hung_.clear();
       shoulder_tops_.clear();
-      arm_totals_.fill(0);
+      for (auto& w : arm_totals_) w.fill(0);
       arm_frames_ = 0;
       crotch_drops_.clear();
       hip_forwards_.clear();

@@ -154,7 +154,9 @@ struct TrackerOptions {
   // 0.12-0.20 of L_stat: the studio's bodies and anthropometric tables; the
   // hull's evidence is flat along the split, and wider ranges let it pick
   // their corners), the one whose elbow circles hold the most limb voxels on
-  // frames with two distinct hands. Off: arm_ratio and hand_to_elbow_ratio.
+  // frames with two distinct hands, about shoulders at the half width
+  // measured over the same frames (scored at half widths 0.05-0.17 L and
+  // read at the measured one). Off: arm_ratio and hand_to_elbow_ratio.
   // Skin components centred inside the head sphere are pieces of the face
   // (split by visibility), not hands.
   bool hands_outside_head = true;
@@ -593,7 +595,13 @@ class Tracker {
   std::vector<double> tmp_widths_;
   static constexpr std::array<double, 3> kArmUpper{0.17, 0.19, 0.21};
   static constexpr std::array<double, 5> kArmLower{0.12, 0.14, 0.16, 0.18, 0.20};
-  std::array<long, kArmUpper.size() * kArmLower.size()> arm_totals_{};
+  // The arm pairs are scored about shoulders at each of these half widths
+  // (/ L_stat): the half width is measured over the same refine frames, and
+  // the pairs are read at the measured one once it is known.
+  static constexpr std::array<double, 13> kArmWidths{0.05, 0.06, 0.07, 0.08, 0.09, 0.10, 0.11,
+                                                     0.12, 0.13, 0.14, 0.15, 0.16, 0.17};
+  std::array<std::array<long, kArmUpper.size() * kArmLower.size()>, kArmWidths.size()>
+      arm_totals_{};
   int arm_frames_ = 0;
   std::vector<double> crotch_drops_;  // crotch_extent() over the refine frames
   std::vector<double> hip_forwards_;  // the thighs' hips ahead of the prior, refine frames
@@ -621,6 +629,8 @@ class Tracker {
 
   // Per-frame scratch, reused.
   GridSpec grid_{};
+  // grid_'s voxel size, kept per frame.
+  Eigen::Vector3d voxel_size_ = Eigen::Vector3d::Ones();
   std::vector<std::uint32_t> ids_;  // active-set source voxel ids
   std::vector<Point3f> pts_;        // their centres
   std::vector<std::uint8_t> active_;

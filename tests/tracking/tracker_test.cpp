@@ -585,7 +585,12 @@ TEST(Tracker, InitialisesAgainWithJoinedHandsOnceTheBodyIsMeasured) {
     voxelise_body(puppet_pose(hold), g, f.sets);
     for (int i = 36; i < 40; ++i) rs.push_back(tracker.update(f.input(g, i)));
   };
-  Tracker warm(fixed_legs());
+  // The arms hang nearly straight over the refine frames, where several arm
+  // pairs fit the hull alike (MeasuresTheArms* cover the measurement): the
+  // fixed pair here, so that the elbows test the warm initialisation only.
+  TrackerOptions wo = fixed_legs();
+  wo.measure_arms = false;
+  Tracker warm(wo);
   std::vector<PoseResult> rs;
   play(warm, rs);
   ASSERT_EQ(rs[34].state, TrackState::kTracking);
@@ -602,7 +607,7 @@ TEST(Tracker, InitialisesAgainWithJoinedHandsOnceTheBodyIsMeasured) {
   }
   EXPECT_TRUE(sides_kept(rs.back(), truth)) << describe(rs.back(), truth);
   // Off: the paper's initialisation waits for distinct forearms.
-  TrackerOptions o = fixed_legs();
+  TrackerOptions o = wo;
   o.warm_reinit = false;
   Tracker cold(o);
   std::vector<PoseResult> rc;
@@ -1479,6 +1484,43 @@ TEST(Tracker, MeasuresTheArmsReachWithinTheAnthropometricRange) {
   Tracker unmeasured(fixed);
   const auto ru = run(unmeasured, g, 40, bend);
   EXPECT_GT(std::abs(ru.back().body.arm + ru.back().body.hand_to_elbow - reach), 0.02);
+}
+
+TEST(Tracker, MeasuresTheArmPairsAtTheShouldersWidthMeasuredOverTheSameFrames) {
+  // The track starts with the arms held out and bent forward, as daz/05_14's
+  // does: the hull's width at shoulder height runs out along the upper arms,
+  // so the shoulders' half width reads wide until the arms come down to hang
+  // for the rest of the refine frames. The arm pairs are scored on all of
+  // them, about shoulders at the width measured over those same frames: the
+  // pair is the one a tracker told that width from the start measures.
+  // Scored about each frame's width so far, the first frames' wide shoulders
+  // lay nearer the hands (daz/05_14: 11 cm, a 0.12 L forearm against 0.19).
+  const GridSpec g = GridSpec::default_volume(128);
+  PuppetParams p;
+  p.upper_arm = 0.17;
+  p.forearm = 0.16;
+  const auto script = [&](int i) {
+    PuppetParams q = p;
+    q.arm_abduction = {ramp(i, 12, 18, 0.8, 0.2), ramp(i, 12, 18, 0.8, 0.2)};
+    q.arm_flexion = {ramp(i, 12, 18, 0.5, 0.3), ramp(i, 12, 18, 0.5, 0.3)};
+    q.elbow_flexion = {1.0, 1.0};
+    return q;
+  };
+  Tracker measured(puppet_shoulders());
+  const auto rs = run(measured, g, 40, script);
+  ASSERT_EQ(rs.back().state, TrackState::kTracking) << rs.back().reason;
+  const Anthropometry& b = rs.back().body;
+  // The first frames read the shoulders wider than the last.
+  EXPECT_GT(rs[10].body.shoulder_half_width, b.shoulder_half_width + 0.02 * b.stature);
+  TrackerOptions o = puppet_shoulders();
+  o.measure_shoulders = false;
+  o.shoulder_half_width_ratio = b.shoulder_half_width / b.stature;
+  Tracker told(o);
+  const auto rt = run(told, g, 40, script);
+  ASSERT_EQ(rt.back().state, TrackState::kTracking) << rt.back().reason;
+  EXPECT_NEAR(rt.back().body.shoulder_half_width, b.shoulder_half_width, 1e-9);
+  EXPECT_NEAR(rt.back().body.arm, b.arm, 1e-9);
+  EXPECT_NEAR(rt.back().body.hand_to_elbow, b.hand_to_elbow, 1e-9);
 }
 
 TEST(Tracker, InitialisesOnForearmsJoinedByAHeldBarWhenTheHandsAreApart) {
