@@ -114,10 +114,14 @@ std::string to_json_line(const PoseRecord& r) {
 PoseRecord parse_pose_line(const std::string& line, const std::string& where) {
   const nlohmann::json j = parse_object(line, where);
   PoseRecord r;
+  // field() names the line itself; the state's own parse does not.
+  const auto& frame = field(j, "frame", where);
+  const auto& time = field(j, "t", where);
+  const auto& state = field(j, "state", where);
   try {
-    r.frame = field(j, "frame", where).get<int>();
-    r.t = field(j, "t", where).get<double>();
-    r.state = parse_track_state(field(j, "state", where).get<std::string>());
+    r.frame = frame.get<int>();
+    r.t = time.get<double>();
+    r.state = parse_track_state(state.get<std::string>());
   } catch (const nlohmann::json::type_error& e) {
     throw Error(fmt::format("{}: wrong type: {}", where, e.what()));
   } catch (const Error& e) {

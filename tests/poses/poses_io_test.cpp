@@ -79,13 +79,17 @@ TEST(PoseRecord, MalformedLinesNameWhereAndWhat) {
       ADD_FAILURE() << "no error for " << line;
     } catch (const Error& e) {
       const std::string msg = e.what();
-      EXPECT_NE(msg.find("poses.jsonl:3"), std::string::npos) << msg;
+      const auto at = msg.find("poses.jsonl:3");
+      EXPECT_NE(at, std::string::npos) << msg;
+      EXPECT_EQ(msg.find("poses.jsonl:3", at + 1), std::string::npos) << "named twice: " << msg;
       EXPECT_NE(msg.find(fragment), std::string::npos) << msg;
     }
   };
   expect_error("{\"frame\": 1", "not valid JSON");
   expect_error("[1,2]", "expected a JSON object");
   expect_error("{\"t\": 0, \"state\": \"init\", \"joints\": null}", "'frame'");
+  // A truth line handed as poses: no state.
+  expect_error("{\"frame\": 0, \"t\": 0, \"joints\": null}", "missing field 'state'");
   expect_error("{\"frame\": 0, \"t\": 0, \"state\": \"flying\", \"joints\": null}", "flying");
   expect_error("{\"frame\": 0, \"t\": 0, \"state\": \"init\", \"joints\": {\"neck\": [1,2,3]}}",
                "head_top");
