@@ -183,6 +183,7 @@ void TrackerOptions::check() const {
   require(reach_slack > 0, "reach_slack", "must be > 0 (fraction)");
   require(join_distance > 0, "join_distance", "must be > 0 m");
   require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
+  require(leg_stray_radius >= 0, "leg_stray_radius", "must be >= 0 m (0 = off)");
   require(leg_prediction >= 0 && leg_prediction <= 1, "leg_prediction",
           "must be in [0, 1] (of the last frame's motion)");
   require(min_voxels >= 1, "min_voxels", "must be >= 1 voxel");
@@ -1773,6 +1774,8 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
                              {ahead(Joint::kKneeR), ahead(Joint::kFootR)}};
   const int nseg = 4;
   const auto max2 = static_cast<float>(options_.leg_max_distance * options_.leg_max_distance);
+  const auto stray2 =
+      std::min(max2, static_cast<float>(options_.leg_stray_radius * options_.leg_stray_radius));
   const Point3f pf = cur_.p.cast<float>();
   const Point3f upf = up.cast<float>();
   for (auto& s : leg_sets_) s.clear();
@@ -1790,7 +1793,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     if (active_[k] == 0) continue;
     // Remains of the torso above the pelvis cap are not legs.
     if ((pts_[k] - pf).dot(upf) > 0.05F) continue;
-    if (leg_side_[k] >= 0) {
+    if (leg_side_[k] == 0 || leg_side_[k] == 1) {
       const int s0 = 2 * leg_side_[k];
       const int s = distance_to_segment_sq(pts_[k], seg[s0][0], seg[s0][1]) <=
                             distance_to_segment_sq(pts_[k], seg[s0 + 1][0], seg[s0 + 1][1])
@@ -1800,7 +1803,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
       continue;
     }
     int best = -1;
-    float best_d = max2;
+    float best_d = leg_side_[k] == kStrayBelowCrotch ? stray2 : max2;
     for (int s = 0; s < nseg; ++s) {
       const float d = distance_to_segment_sq(pts_[k], seg[s][0], seg[s][1]);
       if (d < best_d) {
@@ -2145,6 +2148,12 @@ bool Tracker::split_legs_below_crotch(const Point3f (&seg)[4][2]) {
     if (side[0] == side[1]) return false;
   } else {
     return false;
+  }
+  // Below the cut, the voxels in neither leg's component are strays (a
+  // ghost of the hull, a piece of a leg): only near a leg's segments do
+  // they count for it (leg_stray_radius).
+  if (options_.leg_stray_radius > 0) {
+    for (std::uint32_t k : set_c_) leg_side_[k] = kStrayBelowCrotch;
   }
   for (int i = 0; i < 2; ++i) {
     for (std::uint32_t m : legs.component(i == 0 ? a : b)) leg_side_[set_c_[m]] = side[i];

@@ -326,6 +326,13 @@ struct TrackerOptions {
   // tell their sides each go to the leg whose segments are nearer most of
   // their voxels (false: such frames fall back to voxel-by-voxel mapping).
   bool legs_split_vote = true;
+  // Once the legs split below the crotch into their two components, a voxel
+  // below it in neither (a ghost of the visual hull: two legs in a stride,
+  // seen from the room's corners, leave phantom volumes where their
+  // silhouette cones cross; or a piece of a leg) counts for the leg segment
+  // it lies within this distance of (m), and for no leg beyond it. 0 = off:
+  // such voxels are mapped as any other, within leg_max_distance.
+  double leg_stray_radius = 0.08;
   // A knee farther than this times the thigh from its hip's prior (the
   // pelvis frame's place) cannot hang from that hip: the legs were lost
   // (one mapped onto the other in a stride) and are found again on this
@@ -656,7 +663,10 @@ class Tracker {
   std::vector<std::uint32_t> init_ids_;
   std::vector<std::uint8_t> init_mark_;
   std::array<std::vector<std::uint32_t>, 4> leg_sets_;  // thigh_l, calf_l, thigh_r, calf_r
-  std::vector<std::int8_t> leg_side_;  // per active position: 0 left leg, 1 right, -1 not known
+  // Per active position: 0 left leg, 1 right, -1 not known, kStrayBelowCrotch
+  // below the crotch in neither leg's component (see leg_stray_radius).
+  std::vector<std::int8_t> leg_side_;
+  static constexpr std::int8_t kStrayBelowCrotch = 2;
 };
 
 }  // namespace hullcap

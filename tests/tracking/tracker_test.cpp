@@ -1073,6 +1073,72 @@ TEST(Tracker, KeepsTheLegsOnTheirSidesThroughFastStrides) {
   EXPECT_GT(split, 30);  // of 45 stride frames
 }
 
+// Adds to the sets a vertical column of voxels (radius r, from z0 to z1)
+// standing apart from the body: a ghost of the visual hull.
+void add_ghost(const GridSpec& g, const Eigen::Vector3d& base, double r, double z0, double z1,
+               SyntheticSets& sets) {
+  for (std::uint32_t i = 0; i < static_cast<std::uint32_t>(g.count()); ++i) {
+    const Eigen::Vector3d c = g.centre(i);
+    if (c.z() < z0 || c.z() > z1 || (c - base).head<2>().norm() > r || sets.hull.get(i)) continue;
+    sets.hull.set(i);
+    sets.surface.push_back(i);
+  }
+  std::sort(sets.surface.begin(), sets.surface.end());
+}
+
+TEST(Tracker, LeavesAGhostBelowTheCrotchOutOfTheLegs) {
+  // Strides seen from the room's corners leave phantom volumes in the hull
+  // at the crossings of the two legs' silhouette cones: here a column at
+  // knee height behind the body, at the right knee's depth and the left
+  // knee's side, apart from both legs. The legs split below the crotch into
+  // their two components, and a voxel in neither counts for a leg only
+  // within leg_stray_radius of its segments; without that the ghost is
+  // mapped onto the right leg's segments, whose knee and foot follow it.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto pose_at = [](int i) {
+    PuppetParams p;
+    if (i < 35) return p;  // standing while the body is measured
+    const double ph = 0.35 * (i - 35);
+    p.hip_flexion = {0.4 * std::sin(ph), -0.4 * std::sin(ph)};
+    p.knee_flexion = {0.3 + 0.3 * std::sin(ph - 1.2), 0.3 - 0.3 * std::sin(ph - 1.2)};
+    return p;
+  };
+  struct Count {
+    int bad = 0, ghosts = 0, tracked = 0;
+  };
+  const auto count = [&](double stray_radius) {
+    TrackerOptions o;
+    o.leg_stray_radius = stray_radius;
+    Tracker tracker(o);
+    Frame f;
+    Count c;
+    for (int i = 0; i < 80; ++i) {
+      const BodyPose pose = puppet_pose(pose_at(i));
+      voxelise_body(pose, g, f.sets);
+      const Eigen::Vector3d kl = pose.joints[static_cast<std::size_t>(idx(Joint::kKneeL))];
+      const Eigen::Vector3d kr = pose.joints[static_cast<std::size_t>(idx(Joint::kKneeR))];
+      const bool ghost = i >= 35 && std::abs(kl.x() - kr.x()) > 0.15;
+      if (ghost) add_ghost(g, Eigen::Vector3d(kr.x(), kl.y(), 0), 0.045, 0.25, 0.45, f.sets);
+      const PoseResult r = tracker.update(f.input(g, i));
+      if (i < 35) continue;
+      c.tracked += r.state == TrackState::kTracking ? 1 : 0;
+      c.ghosts += ghost ? 1 : 0;
+      c.bad += legs_off(r, pose);
+    }
+    return c;
+  };
+  const Count with = count(TrackerOptions{}.leg_stray_radius);
+  const Count without = count(0);
+  std::printf(
+      "  %d ghost frames of 45: %d knee and foot estimates off by more than 10 cm, %d "
+      "without leg_stray_radius\n",
+      with.ghosts, with.bad, without.bad);
+  EXPECT_EQ(with.tracked, 45);
+  EXPECT_GE(with.ghosts, 15);
+  EXPECT_LE(with.bad, 2);
+  EXPECT_GE(without.bad, with.bad + 10);
+}
+
 TEST(Tracker, SplitsTheLegsByTheirSegmentsWhenAnArmHidesTheUpperThighs) {
   // Running strides with the arms hanging against the thighs: each arm's
   // component (V_arm, within L/2 of B) takes the upper thigh it touches, so
