@@ -69,7 +69,7 @@ BodyPose puppet_pose(const PuppetParams& pp) {
     const Joint kn = s == 0 ? Joint::kKneeL : Joint::kKneeR;
     const Joint ft = s == 0 ? Joint::kFootL : Joint::kFootR;
     const auto i = static_cast<std::size_t>(s);
-    J(j, sh) = Vec3(0, side * 0.13 * h, 0.822 * h);
+    J(j, sh) = Vec3(pp.shoulder_forward * h, side * 0.13 * h, 0.822 * h);
     const Vec3 du = limb_dir(pp.arm_flexion[i], pp.arm_abduction[i], side);
     J(j, el) = J(j, sh) + du * pp.upper_arm * h;
     // The forearm bends towards the front (or up when the arm points forward).

@@ -106,6 +106,9 @@ void TrackerOptions::check() const {
           "must be in [0, 360]");
   require(elbow_outward_weight >= 0, "elbow_outward_weight", "must be >= 0");
   require(elbow_outward_score >= 0, "elbow_outward_score", "must be >= 0 (samples per radius)");
+  require(elbow_shoulder_shift_ratio >= 0 && elbow_shoulder_shift_ratio < 0.2,
+          "elbow_shoulder_shift_ratio", "must be in [0, 0.2) (of L_stat; 0 = off)");
+  require(elbow_shoulder_margin >= 0, "elbow_shoulder_margin", "must be >= 0 samples");
   require(torso_section_ratio > 0.2 && torso_section_ratio < 1, "torso_section_ratio",
           "must be in (0.2, 1) (depth / width)");
   require(width_slab_top_ratio >= 0 && width_slab_bottom_ratio > width_slab_top_ratio &&
@@ -1548,6 +1551,25 @@ Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
   return best;
 }
 
+Eigen::Vector3d Tracker::elbow_on_shifted_circles(const Vec3& shoulder, const Vec3& hand,
+                                                  const Vec3& guess, const Vec3& lateral) const {
+  int base = 0;
+  Vec3 best = elbow_on_circle(shoulder, hand, guess, lateral, &base);
+  const double shift = options_.elbow_shoulder_shift_ratio * body_.stature;
+  if (shift <= 0) return best;
+  int best_score = base;
+  for (const double sign : {1.0, -1.0}) {
+    int score = 0;
+    const Vec3 e =
+        elbow_on_circle(shoulder + cur_.b2f * (sign * shift), hand, guess, lateral, &score);
+    if (score >= base + options_.elbow_shoulder_margin && score > best_score) {
+      best_score = score;
+      best = e;
+    }
+  }
+  return best;
+}
+
 void Tracker::fit_shoulders() {
   gather_sphere(cur_.b, body_.reach, set_a_);
   tmp_ids_.clear();
@@ -1597,16 +1619,19 @@ void Tracker::fit_shoulders() {
     const Vec3& el = J(cur_.j, Joint::kElbowL);
     const Vec3& er = J(cur_.j, Joint::kElbowR);
     int kl = 0, kr = 0, sl = 0, sr = 0;
-    const Vec3 ekl = elbow_on_circle(pl, hl, el, -cur_.l2r, &kl);
-    const Vec3 ekr = elbow_on_circle(pr, hr, er, cur_.l2r, &kr);
-    const Vec3 esl = elbow_on_circle(pl, hr, er, -cur_.l2r, &sl);
-    const Vec3 esr = elbow_on_circle(pr, hl, el, cur_.l2r, &sr);
+    elbow_on_circle(pl, hl, el, -cur_.l2r, &kl);
+    elbow_on_circle(pr, hr, er, cur_.l2r, &kr);
+    elbow_on_circle(pl, hr, er, -cur_.l2r, &sl);
+    elbow_on_circle(pr, hl, el, cur_.l2r, &sr);
     arm_swapped_ = sl + sr >= kl + kr + options_.arm_swap_margin;
     if (arm_swapped_) {
       std::swap(hl, hr);
       std::swap(J(cur_.j, Joint::kElbowL), J(cur_.j, Joint::kElbowR));
     }
-    circle_elbow = arm_swapped_ ? std::array<Vec3, 2>{esl, esr} : std::array<Vec3, 2>{ekl, ekr};
+    // The chosen assignment's elbows (the hands and guesses, references, now
+    // on their sides), on the prior's circles or on moved ones.
+    circle_elbow = {elbow_on_shifted_circles(pl, hl, el, -cur_.l2r),
+                    elbow_on_shifted_circles(pr, hr, er, cur_.l2r)};
     have_circle_elbows = true;
   }
   if (options_.measure_arms && options_.elbow_ik && have_limb_occ_ && measuring_ &&

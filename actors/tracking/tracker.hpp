@@ -128,6 +128,16 @@ struct TrackerOptions {
   // forwards, so a bent arm's elbow points away from the body's front and
   // midline); 0 = the hull and the forearm's elbow only.
   double elbow_outward_score = 4.0;
+  // The elbows' circles also tried about the shoulder prior moved this far
+  // forwards and backwards along D_b2f (/ L_stat): a shoulder comes forward
+  // as its arm is raised before the body, and the prior (at the torso's
+  // depth) then leaves the circle off the hull's arm. A moved circle's elbow
+  // is taken when it holds at least elbow_shoulder_margin more limb-voxel
+  // samples (of 12) than the prior's. The shoulder joints keep their own
+  // estimate, and the hands' sides are told on the prior's circles. Hull
+  // input with two hands seen only. 0 = off.
+  double elbow_shoulder_shift_ratio = 0.045;
+  int elbow_shoulder_margin = 2;
   // Touching forearms: the paper's constant-forearm-length side test decides
   // only when the two assignments' distances to the previous hands differ
   // by less than this (m); a large value = always (the paper).
@@ -549,6 +559,12 @@ class Tracker {
                                   const Eigen::Vector3d& guess, const Eigen::Vector3d& lateral,
                                   int* score_out = nullptr, double upper = 0,
                                   double lower = 0) const;
+  // elbow_on_circle about the shoulder, or about it moved along D_b2f by
+  // elbow_shoulder_shift_ratio where that circle holds clearly more of the arm.
+  Eigen::Vector3d elbow_on_shifted_circles(const Eigen::Vector3d& shoulder,
+                                           const Eigen::Vector3d& hand,
+                                           const Eigen::Vector3d& guess,
+                                           const Eigen::Vector3d& lateral) const;
   [[nodiscard]] int arm_score(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& elbow,
                               const Eigen::Vector3d& hand) const;
   [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;

@@ -56,6 +56,8 @@ constexpr Named kFields[] = {
     {"elbow_outward_weight", &TrackerOptions::elbow_outward_weight},
     {"elbow_guess_weight", &TrackerOptions::elbow_guess_weight},
     {"elbow_outward_score", &TrackerOptions::elbow_outward_score},
+    {"elbow_shoulder_shift_ratio", &TrackerOptions::elbow_shoulder_shift_ratio},
+    {"elbow_shoulder_margin", &TrackerOptions::elbow_shoulder_margin},
     {"torso_width_heading", &TrackerOptions::torso_width_heading},
     {"torso_section_ratio", &TrackerOptions::torso_section_ratio},
     {"width_slab_top_ratio", &TrackerOptions::width_slab_top_ratio},

@@ -234,6 +234,48 @@ TEST(Tracker, FollowsArmsRaisingSideways) {
   expect_tracked_well(rs, truth, 25, 60);
 }
 
+TEST(Tracker, FindsTheElbowsOfArmsRaisedBeforeTheBodyWithTheShouldersForward) {
+  // Arms raised before the chest with the forearms bent up, the shoulders
+  // come forward of the torso's depth (the puppet's 0.06 h, 10 cm; mb/05_02's
+  // right shoulder lies 7 cm ahead of the prior with its hand at its face):
+  // the elbow circles about the shoulder prior then run behind the hull's
+  // arms. Circles about the prior moved along D_b2f
+  // (elbow_shoulder_shift_ratio) find them: 16 mm against 98.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    if (i < 35) return p;  // standing while the body is measured
+    const double t = std::min(1.0, (i - 35) / 10.0);
+    p.shoulder_forward = 0.06 * t;
+    p.arm_flexion = {0.9 * t, 0.9 * t};
+    p.arm_abduction = {0.2 + 0.2 * t, 0.2 + 0.2 * t};
+    p.elbow_flexion = {0.3 + 1.0 * t, 0.3 + 1.0 * t};
+    return p;
+  };
+  const auto elbows = [&](double shift) {
+    TrackerOptions o;
+    o.elbow_shoulder_shift_ratio = shift;
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 60, script, &truth);
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 45; i < rs.size(); ++i) {
+      EXPECT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
+      for (Joint k : {Joint::kElbowL, Joint::kElbowR}) {
+        sum += joint_error(rs[i], truth[i], idx(k));
+        ++n;
+      }
+    }
+    return sum / std::max(n, 1);
+  };
+  const double with = elbows(TrackerOptions{}.elbow_shoulder_shift_ratio);
+  const double without = elbows(0);
+  std::printf("  elbows %.0f mm (%.0f mm on the prior's circles only)\n", with * 1e3,
+              without * 1e3);
+  EXPECT_LT(with, without - 0.01);
+}
+
 TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker(puppet_shoulders(fixed_legs()));
