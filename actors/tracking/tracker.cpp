@@ -182,7 +182,7 @@ void TrackerOptions::check() const {
   require(init_min_skin_component >= 0, "init_min_skin_component", "must be >= 0 voxels (0 = off)");
   require(min_skin_area >= 0, "min_skin_area", "must be >= 0 m^2");
   require(min_component >= 1, "min_component", "must be >= 1 voxel");
-  require(cross_ratio > 0, "cross_ratio", "must be > 0 (of L_stat)");
+  require(cross_ratio >= 0, "cross_ratio", "must be >= 0 (of L_stat; 0 = off)");
   require(reach_slack > 0, "reach_slack", "must be > 0 (fraction)");
   require(join_distance > 0, "join_distance", "must be > 0 m");
   require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
@@ -1346,10 +1346,12 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       // Both hands far across the body's midline, each on the other's side:
       // swapped (a hand crosses the midline by at most a forearm when the
       // arms cross; both doing so far out is a lost assignment).
-      const double across = options_.cross_ratio * body_.stature;
-      const double lat_r = (zero_right ? h0 : h1).dot(cur_.l2r) - cur_.b.dot(cur_.l2r);
-      const double lat_l = (zero_right ? h1 : h0).dot(cur_.l2r) - cur_.b.dot(cur_.l2r);
-      if (lat_r < -across && lat_l > across) zero_right = !zero_right;
+      if (options_.cross_ratio > 0) {
+        const double across = options_.cross_ratio * body_.stature;
+        const double lat_r = (zero_right ? h0 : h1).dot(cur_.l2r) - cur_.b.dot(cur_.l2r);
+        const double lat_l = (zero_right ? h1 : h0).dot(cur_.l2r) - cur_.b.dot(cur_.l2r);
+        if (lat_r < -across && lat_l > across) zero_right = !zero_right;
+      }
     }
     hr = zero_right ? h0 : h1;
     hl = zero_right ? h1 : h0;

@@ -324,8 +324,11 @@ struct TrackerOptions {
   // side resolves: the shoulder places lean on D_l2r, itself an estimate.
   double reach_slack = 1.2;
   // / L_stat: both hands farther than this across the midline (along D_l2r
-  // from B), each on the other's side, are swapped.
-  double cross_ratio = 0.14;
+  // from B), each on the other's side, are swapped. 0 = off (the default
+  // since the twenty-first round: arms crossed before the chest put each
+  // hand 0.15-0.2 L on the other's side, daz/05_14; the elbow circles' side
+  // check and the reach test above catch the lost assignments this guarded).
+  double cross_ratio = 0;
   double join_distance = 0.12;    // m: both previous hands this close to one blob = joined hands
   double leg_max_distance = 0.3;  // m: voxels farther from every leg segment are not legs
   // The previous leg segments are moved on by this fraction of their last

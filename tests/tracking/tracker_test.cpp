@@ -276,6 +276,51 @@ TEST(Tracker, FindsTheElbowsOfArmsRaisedBeforeTheBodyWithTheShouldersForward) {
   EXPECT_LT(with, without - 0.01);
 }
 
+TEST(Tracker, KeepsArmsCrossedBeforeTheChestOnTheirSides) {
+  // Straight arms crossed before the chest put each hand 0.29 m (0.17 L)
+  // across the midline on the other's side (daz/05_14 frames 100-107: its
+  // hands were swapped back by cross_ratio 0.14, now off by default). The
+  // hands keep their arms.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    if (i < 35) return p;  // standing while the body is measured
+    const double t = std::min(1.0, (i - 35) / 12.0);
+    p.arm_flexion = {1.2 * t, 1.2 * t};
+    p.arm_abduction = {0.2 - 1.4 * t, 0.2 - 1.4 * t};
+    p.elbow_flexion = {0.3 - 0.15 * t, 0.3 - 0.15 * t};
+    return p;
+  };
+  Tracker tracker;
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 60, script, &truth);
+  const auto across = [](const BodyPose& b, Joint hand) {
+    return b.joints[static_cast<std::size_t>(idx(hand))].y() -
+           b.joints[static_cast<std::size_t>(idx(Joint::kNeck))].y();
+  };
+  std::printf("  hands across the midline at the end: left %+.2f m, right %+.2f m\n",
+              across(truth.back(), Joint::kHandL), across(truth.back(), Joint::kHandR));
+  EXPECT_LT(across(truth.back(), Joint::kHandL), -0.25);  // the left hand on the right
+  EXPECT_GT(across(truth.back(), Joint::kHandR), 0.25);
+  for (std::size_t i = 35; i < rs.size(); ++i) {
+    ASSERT_EQ(rs[i].state, TrackState::kTracking)
+        << "frame " << i << " " << describe(rs[i], truth[i]);
+    for (Joint k : {Joint::kHandL, Joint::kHandR}) {
+      EXPECT_LT(joint_error(rs[i], truth[i], idx(k)), 0.05)
+          << "frame " << i << " " << describe(rs[i], truth[i]);
+    }
+  }
+  // The old rule swaps them back once both lie beyond 0.14 L.
+  TrackerOptions swap_back;
+  swap_back.cross_ratio = 0.14;
+  Tracker old(swap_back);
+  const auto rs_old = run(old, g, 60, script);
+  int swapped = 0;
+  for (std::size_t i = 35; i < rs_old.size(); ++i)
+    swapped += sides_kept(rs_old[i], truth[i]) ? 0 : 1;
+  EXPECT_GT(swapped, 5);
+}
+
 TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker(puppet_shoulders(fixed_legs()));
