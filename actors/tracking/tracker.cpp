@@ -1344,8 +1344,8 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
           beyond_reach(zero_right ? h1 : h0, true) + beyond_reach(zero_right ? h0 : h1, false);
       if (swapped == 0 && kept > 0.1) zero_right = !zero_right;
       // Both hands far across the body's midline, each on the other's side:
-      // swapped (a hand crosses the midline by at most a forearm when the
-      // arms cross; both doing so far out is a lost assignment).
+      // swapped (cross_ratio; off by default, since straight arms crossed
+      // before the chest put each hand 0.17 L across).
       if (options_.cross_ratio > 0) {
         const double across = options_.cross_ratio * body_.stature;
         const double lat_r = (zero_right ? h0 : h1).dot(cur_.l2r) - cur_.b.dot(cur_.l2r);
@@ -1554,9 +1554,9 @@ Eigen::Vector3d Tracker::elbow_on_circle(const Vec3& shoulder, const Vec3& hand,
 }
 
 Eigen::Vector3d Tracker::elbow_on_shifted_circles(const Vec3& shoulder, const Vec3& hand,
-                                                  const Vec3& guess, const Vec3& lateral) const {
-  int base = 0;
-  Vec3 best = elbow_on_circle(shoulder, hand, guess, lateral, &base);
+                                                  const Vec3& guess, const Vec3& lateral,
+                                                  const Vec3& at_prior, int base) const {
+  Vec3 best = at_prior;
   const double shift = options_.elbow_shoulder_shift_ratio * body_.stature;
   if (shift <= 0) return best;
   int best_score = base;
@@ -1621,10 +1621,10 @@ void Tracker::fit_shoulders() {
     const Vec3& el = J(cur_.j, Joint::kElbowL);
     const Vec3& er = J(cur_.j, Joint::kElbowR);
     int kl = 0, kr = 0, sl = 0, sr = 0;
-    elbow_on_circle(pl, hl, el, -cur_.l2r, &kl);
-    elbow_on_circle(pr, hr, er, cur_.l2r, &kr);
-    elbow_on_circle(pl, hr, er, -cur_.l2r, &sl);
-    elbow_on_circle(pr, hl, el, cur_.l2r, &sr);
+    const Vec3 ekl = elbow_on_circle(pl, hl, el, -cur_.l2r, &kl);
+    const Vec3 ekr = elbow_on_circle(pr, hr, er, cur_.l2r, &kr);
+    const Vec3 esl = elbow_on_circle(pl, hr, er, -cur_.l2r, &sl);
+    const Vec3 esr = elbow_on_circle(pr, hl, el, cur_.l2r, &sr);
     arm_swapped_ = sl + sr >= kl + kr + options_.arm_swap_margin;
     if (arm_swapped_) {
       std::swap(hl, hr);
@@ -1632,8 +1632,10 @@ void Tracker::fit_shoulders() {
     }
     // The chosen assignment's elbows (the hands and guesses, references, now
     // on their sides), on the prior's circles or on moved ones.
-    circle_elbow = {elbow_on_shifted_circles(pl, hl, el, -cur_.l2r),
-                    elbow_on_shifted_circles(pr, hr, er, cur_.l2r)};
+    circle_elbow = {elbow_on_shifted_circles(pl, hl, el, -cur_.l2r, arm_swapped_ ? esl : ekl,
+                                             arm_swapped_ ? sl : kl),
+                    elbow_on_shifted_circles(pr, hr, er, cur_.l2r, arm_swapped_ ? esr : ekr,
+                                             arm_swapped_ ? sr : kr)};
     have_circle_elbows = true;
   }
   if (options_.measure_arms && options_.elbow_ik && have_limb_occ_ && measuring_ &&

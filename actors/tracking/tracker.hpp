@@ -562,12 +562,14 @@ class Tracker {
                                   const Eigen::Vector3d& guess, const Eigen::Vector3d& lateral,
                                   int* score_out = nullptr, double upper = 0,
                                   double lower = 0) const;
-  // elbow_on_circle about the shoulder, or about it moved along D_b2f by
+  // at_prior (elbow_on_circle about the shoulder, whose score is base), or
+  // the elbow on the circle about the shoulder moved along D_b2f by
   // elbow_shoulder_shift_ratio where that circle holds clearly more of the arm.
   Eigen::Vector3d elbow_on_shifted_circles(const Eigen::Vector3d& shoulder,
                                            const Eigen::Vector3d& hand,
                                            const Eigen::Vector3d& guess,
-                                           const Eigen::Vector3d& lateral) const;
+                                           const Eigen::Vector3d& lateral,
+                                           const Eigen::Vector3d& at_prior, int base) const;
   [[nodiscard]] int arm_score(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& elbow,
                               const Eigen::Vector3d& hand) const;
   [[nodiscard]] bool limb_voxel(const Eigen::Vector3d& p) const;
