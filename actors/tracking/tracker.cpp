@@ -128,6 +128,8 @@ void TrackerOptions::check() const {
           "must be in [0, 1] (of the residual's range)");
   require(crotch_max_ratio >= 0 && crotch_max_ratio < 1, "crotch_max_ratio",
           "must be in [0, 1) (of L_stat; 0 = no bound)");
+  require(crotch_prior_ratio >= 0 && crotch_prior_ratio < 0.6, "crotch_prior_ratio",
+          "must be in [0, 0.6) (of L_stat; 0 = off)");
   require(elbow_guess_weight >= 0, "elbow_guess_weight",
           "must be >= 0 (samples per circle radius)");
   require(collide_continuity_margin >= 0, "collide_continuity_margin", "must be >= 0 m");
@@ -334,6 +336,12 @@ void Tracker::set_body(double stature) {
     const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 5);
     std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
     body_.crotch_drop = o.crotch_max_ratio > 0 ? std::min(*q, o.crotch_max_ratio * stature) : *q;
+  } else if (o.measure_crotch && o.crotch_prior_ratio > 0 &&
+             frames_since_init_ >= o.refine_frames) {
+    // None seen over the refine frames: the prior's, once they are over.
+    body_.crotch_drop = o.crotch_prior_ratio * stature;
+  }
+  if (body_.crotch_drop > 0) {
     body_.pelvis_drop = body_.crotch_drop - o.pelvis_above_crotch_ratio * stature;
     body_.hip_drop = body_.crotch_drop - o.hip_above_crotch_ratio * stature;
   }

@@ -203,6 +203,14 @@ struct TrackerOptions {
   // facing between two cameras) only lower it. The CMU skeletons' crotches
   // lie 0.39-0.45 L below B.
   double crotch_max_ratio = 0.46;
+  // No crotch seen over the refine frames (legs together, or a performer
+  // facing between two of four cameras: seen at 45 degrees the near thigh
+  // hides the gap and the hull's cones fill it): the crotch this far below
+  // B (/ L_stat; the studio's skeletons' lie 0.38-0.46 L below it) once the
+  // refine frames are over, the pelvis and the hips' prior placed from it
+  // as from a measured one, the legs measured and split below it (0 = off:
+  // the pelvis by pelvis_ratio, the fixed leg ratios, no split).
+  double crotch_prior_ratio = 0.415;
   bool measure_thigh = false;  // thigh length: median hips' prior to knee, refine frames
   // Leg length (hip to ankle, thigh + calf) from the hips' prior to the
   // sole-anchored ankles over the refine frames: this quantile of the

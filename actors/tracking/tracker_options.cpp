@@ -78,6 +78,7 @@ constexpr Named kFields[] = {
     {"measure_arms", &TrackerOptions::measure_arms},
     {"shoulder_depth_centre", &TrackerOptions::shoulder_depth_centre},
     {"crotch_max_ratio", &TrackerOptions::crotch_max_ratio},
+    {"crotch_prior_ratio", &TrackerOptions::crotch_prior_ratio},
     {"measure_arms_colliding", &TrackerOptions::measure_arms_colliding},
     {"hip_prior_weight", &TrackerOptions::hip_prior_weight},
     {"measure_hip_forward", &TrackerOptions::measure_hip_forward},

@@ -1226,6 +1226,72 @@ TEST(Tracker, LeavesAGhostBelowTheCrotchOutOfTheLegs) {
   EXPECT_GE(without.bad, with.bad + 10);
 }
 
+TEST(Tracker, PlacesThePelvisFromTheCrotchPriorWhenNoGapIsSeen) {
+  // Seen only obliquely (a performer facing between two of four cameras)
+  // the near thigh hides the gap between the legs, and the hull fills it
+  // with the silhouette cones' ghosts down to the knees: here a column
+  // between the thighs while the body is measured. No crotch is seen, so
+  // with crotch_prior_ratio the crotch is placed that far below B once the
+  // refine frames are over, the pelvis and the hips' prior from it, and the
+  // legs split below it when they stride; without it the pelvis keeps the
+  // fixed ratio and the legs are never split.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto pose_at = [](int i) {
+    PuppetParams p;
+    if (i < 35) return p;  // standing while the body is measured
+    const double ph = 0.35 * (i - 35);
+    p.hip_flexion = {0.4 * std::sin(ph), -0.4 * std::sin(ph)};
+    p.knee_flexion = {0.3 + 0.3 * std::sin(ph - 1.2), 0.3 - 0.3 * std::sin(ph - 1.2)};
+    return p;
+  };
+  const auto go = [&](double prior, std::vector<PoseResult>& rs) {
+    TrackerOptions o;
+    o.crotch_prior_ratio = prior;
+    Tracker tracker(o);
+    Frame f;
+    for (int i = 0; i < 60; ++i) {
+      voxelise_body(puppet_pose(pose_at(i)), g, f.sets);
+      if (i < 35) add_ghost(g, Eigen::Vector3d::Zero(), 0.06, 0.3, 1.1, f.sets);
+      rs.push_back(tracker.update(f.input(g, i)));
+    }
+  };
+  const auto splits = [](const std::vector<PoseResult>& rs) {
+    int n = 0;
+    for (std::size_t i = 35; i < rs.size(); ++i) n += rs[i].legs_split ? 1 : 0;
+    return n;
+  };
+  const double ratio = 0.4;
+  std::vector<PoseResult> with, without;
+  go(ratio, with);
+  go(0, without);
+  for (const auto* rs : {&with, &without}) {
+    for (const PoseResult& r : *rs) ASSERT_EQ(r.state, TrackState::kTracking) << r.reason;
+  }
+  const TrackerOptions d;
+  // No gap seen: nothing while the body is measured, the prior after.
+  EXPECT_EQ(with[10].body.crotch_drop, 0);
+  const Anthropometry& b = with.back().body;
+  EXPECT_NEAR(b.crotch_drop, ratio * b.stature, 1e-9);
+  EXPECT_NEAR(b.pelvis_drop, b.crotch_drop - d.pelvis_above_crotch_ratio * b.stature, 1e-9);
+  EXPECT_NEAR(b.hip_drop, b.crotch_drop - d.hip_above_crotch_ratio * b.stature, 1e-9);
+  const Anthropometry& nb = without.back().body;
+  EXPECT_EQ(nb.crotch_drop, 0);
+  EXPECT_NEAR(nb.pelvis_drop, d.pelvis_ratio * nb.stature, 1e-9);
+  std::printf("  strides after the ghost: legs split on %d of 25 frames, %d without the prior\n",
+              splits(with), splits(without));
+  EXPECT_GE(splits(with), 15);
+  EXPECT_EQ(splits(without), 0);
+  // A crotch that is seen is kept: the prior does not replace it.
+  TrackerOptions o;
+  o.crotch_prior_ratio = ratio;
+  o.leg_length_quantile = 0;
+  Tracker seen(o);
+  Tracker plain(fixed_legs());
+  const double measured = run(plain, g, 35, stepping_legs_apart).back().body.crotch_drop;
+  ASSERT_GT(measured, 0);
+  EXPECT_EQ(run(seen, g, 35, stepping_legs_apart).back().body.crotch_drop, measured);
+}
+
 TEST(Tracker, SplitsTheLegsByTheirSegmentsWhenAnArmHidesTheUpperThighs) {
   // Running strides with the arms hanging against the thighs: each arm's
   // component (V_arm, within L/2 of B) takes the upper thigh it touches, so
