@@ -128,6 +128,8 @@ void TrackerOptions::check() const {
           "must be in [0, 1] (of the residual's range)");
   require(crotch_max_ratio >= 0 && crotch_max_ratio < 1, "crotch_max_ratio",
           "must be in [0, 1) (of L_stat; 0 = no bound)");
+  require(warm_init_leg_reach >= 0 && warm_init_leg_reach <= 1, "warm_init_leg_reach",
+          "must be in [0, 1] (of the leg's length)");
   require(crotch_prior_ratio >= 0 && crotch_prior_ratio < 0.6, "crotch_prior_ratio",
           "must be in [0, 0.6) (of L_stat; 0 = off)");
   require(elbow_guess_weight >= 0, "elbow_guess_weight",
@@ -1747,10 +1749,15 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
         foot[1] = sum[0] / static_cast<double>(n[0]);
       }
     }
-    if (comps_.count() < 2 && !joined) {
+    // A known body with a foot off the floor: the feet from the legs.
+    const bool from_legs = comps_.count() < 2 && !joined && warm_init_ &&
+                           options_.warm_init_leg_components && body_.crotch_drop > 0 &&
+                           feet_from_leg_components(foot);
+    if (comps_.count() < 2 && !joined && !from_legs) {
       out.reason = "feet joined (initialisation needs two foot components)";
       return false;
     }
+    joined = joined || from_legs;  // foot[0] is the right one in both
     for (int c = 0; c < 2 && !joined; ++c) {
       Vec3 s = Vec3::Zero();
       for (std::uint32_t m : comps_.component(static_cast<std::size_t>(c))) {
@@ -2138,22 +2145,84 @@ bool Tracker::upper_thigh_lateral(std::span<const std::uint32_t> comp, double cu
   return true;
 }
 
+namespace {
+
+// The two largest of at least two components (a the larger), each at least
+// a tenth of total voxels; false if the smaller is not.
+bool two_largest(const Components& c, std::size_t total, std::size_t& a, std::size_t& b) {
+  a = 0;
+  b = 1;
+  if (c.size(b) > c.size(a)) std::swap(a, b);
+  for (std::size_t k = 2; k < c.count(); ++k) {
+    if (c.size(k) > c.size(a)) {
+      b = a;
+      a = k;
+    } else if (c.size(k) > c.size(b)) {
+      b = k;
+    }
+  }
+  return c.size(b) * 10 >= total;
+}
+
+}  // namespace
+
+bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2]) {
+  const double cut = body_.crotch_drop + grid_.voxel_size().z();
+  const Components& legs = label_below(cut);
+  if (set_c_.empty() || legs.count() < 2) return false;
+  // The two largest components, each at least a tenth of the voxels below the cut.
+  std::size_t a = 0, b = 0;
+  if (!two_largest(legs, set_c_.size(), a, b)) return false;
+  // Sides: each component's mean offset along D_l2r (a raised thigh leaves
+  // no upper thigh below the cut), either side of the midline and apart.
+  double lat[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    const auto comp = legs.component(i == 0 ? a : b);
+    for (std::uint32_t m : comp) lat[i] += (pts_[set_c_[m]].cast<double>() - cur_.b).dot(cur_.l2r);
+    lat[i] /= static_cast<double>(comp.size());
+  }
+  if (lat[0] * lat[1] >= 0 || std::abs(lat[0] - lat[1]) < 0.04) return false;
+  const Vec3 p = cur_.p;
+  // A leg running out of the volume (a walk-in's trailing leg) has no far
+  // end to take: within a voxel and a half of a side face, none.
+  const Vec3 vs = grid_.voxel_size();
+  const Vec3 lo = grid_.min + 1.5 * vs;
+  const Vec3 hi = grid_.max - 1.5 * vs;
+  for (std::uint32_t m : set_c_) {
+    const Point3f& q = pts_[m];
+    if (q.x() < lo.x() || q.x() > hi.x() || q.y() < lo.y() || q.y() > hi.y()) return false;
+  }
+  for (int i = 0; i < 2; ++i) {
+    const auto comp = legs.component(i == 0 ? a : b);
+    // The far end from the pelvis cap: the centroid of the voxels within
+    // 0.05 L_stat of the farthest one (a raised foot, or a foot down).
+    double far = 0;
+    for (std::uint32_t m : comp) far = std::max(far, (pts_[set_c_[m]].cast<double>() - p).norm());
+    // A leg about straight: a folded one (a thigh raised, its calf tucked
+    // under) would start from a straight guess through its knee.
+    if (far < options_.warm_init_leg_reach * (body_.thigh + body_.calf)) return false;
+    const double near = far - 0.05 * body_.stature;
+    Vec3 s = Vec3::Zero();
+    int n = 0;
+    for (std::uint32_t m : comp) {
+      const Vec3 q = pts_[set_c_[m]].cast<double>();
+      if ((q - p).norm() >= near) {
+        s += q;
+        ++n;
+      }
+    }
+    foot[lat[i] > 0 ? 0 : 1] = s / std::max(n, 1);
+  }
+  return true;
+}
+
 bool Tracker::split_legs_below_crotch(const Point3f (&seg)[4][2]) {
   const double cut = body_.crotch_drop + grid_.voxel_size().z();
   const Components& legs = label_below(cut);
   if (set_c_.empty() || legs.count() < 2) return false;
   // The two largest components, each at least a tenth of the voxels below the cut.
-  std::size_t a = 0, b = 1;
-  if (legs.size(b) > legs.size(a)) std::swap(a, b);
-  for (std::size_t c = 2; c < legs.count(); ++c) {
-    if (legs.size(c) > legs.size(a)) {
-      b = a;
-      a = c;
-    } else if (legs.size(c) > legs.size(b)) {
-      b = c;
-    }
-  }
-  if (legs.size(b) * 10 < set_c_.size()) return false;
+  std::size_t a = 0, b = 0;
+  if (!two_largest(legs, set_c_.size(), a, b)) return false;
   // Sides from the upper thighs.
   double lat[2] = {0, 0};
   bool thighs = true;

@@ -405,6 +405,16 @@ struct TrackerOptions {
   // would refuse for as long as the hands stay near each other (a dance
   // hold).
   bool warm_reinit = true;
+  // ... and, at such an initialisation (the body known: measured before,
+  // or given), with one foot off the floor (a leg raised, a hop) the feet
+  // from the legs' two components below the measured crotch, either side
+  // of the midline, instead of two foot components below
+  // feet_height_ratio: the foot at each component's far end from the
+  // pelvis cap. A first (cold) initialisation still needs both feet down.
+  bool warm_init_leg_components = true;
+  // ... each component reaching at least this share of the leg's length
+  // (thigh + calf) from the pelvis cap: a leg about straight.
+  double warm_init_leg_reach = 0.7;
 
   bool filter = false;  // One-Euro smoothing of the output joints (off for evaluation)
   OneEuroOptions one_euro{};
@@ -595,6 +605,10 @@ class Tracker {
   // Mean lateral offset (along D_l2r from B) of a label_below component's
   // voxels within a tenth of L_stat below the cut; false if too few.
   bool upper_thigh_lateral(std::span<const std::uint32_t> comp, double cut, double& lat) const;
+  // A warm initialisation's feet from the legs' two components below the
+  // crotch (warm_init_leg_components): [0] the right, [1] the left; false
+  // unless there are two, either side of the midline.
+  bool feet_from_leg_components(Eigen::Vector3d (&foot)[2]);
   bool bones_plausible() const;
   void set_body(double stature);
   [[nodiscard]] double shoulder_extent(double* hung = nullptr) const;

@@ -102,6 +102,8 @@ constexpr Named kFields[] = {
     {"recover_sign_from_held", &TrackerOptions::recover_sign_from_held},
     {"recover_perp", &TrackerOptions::recover_perp},
     {"warm_reinit", &TrackerOptions::warm_reinit},
+    {"warm_init_leg_components", &TrackerOptions::warm_init_leg_components},
+    {"warm_init_leg_reach", &TrackerOptions::warm_init_leg_reach},
     {"second_body_ratio", &TrackerOptions::second_body_ratio},
     {"head_axis_from_neck", &TrackerOptions::head_axis_from_neck},
     {"neck_slab_ratio", &TrackerOptions::neck_slab_ratio},

@@ -1292,6 +1292,56 @@ TEST(Tracker, PlacesThePelvisFromTheCrotchPriorWhenNoGapIsSeen) {
   EXPECT_EQ(run(seen, g, 35, stepping_legs_apart).back().body.crotch_drop, measured);
 }
 
+TEST(Tracker, InitialisesAKnownBodyStandingOnOneLeg) {
+  // A known body (measured before: the body pass, or a track lost and
+  // resumed) standing on one leg, the other raised straight forward: one
+  // foot component below L_stat / 8, which a first initialisation refuses.
+  // With warm_init_leg_components the feet come from the legs' two
+  // components below the crotch, and the track starts on the first frame.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker measure(fixed_legs());
+  const PoseResult done = run(measure, g, 35, stepping_legs_apart).back();
+  ASSERT_EQ(done.state, TrackState::kTracking);
+  ASSERT_GT(done.body.crotch_drop, 0);
+  const auto one_leg = [](int i) {
+    PuppetParams p;
+    p.hip_flexion = {0.8 + 0.02 * i, 0};  // the left leg raised, its foot 0.35 m up
+    return p;
+  };
+  const auto go = [&](bool legs, std::vector<BodyPose>& truth) {
+    TrackerOptions o = fixed_legs();
+    o.warm_init_leg_components = legs;
+    Tracker t(o);
+    t.set_known_body(done.body);
+    return run(t, g, 10, one_leg, &truth);
+  };
+  std::vector<BodyPose> truth, truth_off;
+  const auto with = go(true, truth);
+  const auto without = go(false, truth_off);
+  ASSERT_EQ(with.front().state, TrackState::kTracking) << with.front().reason;
+  EXPECT_TRUE(with.front().warm_init);
+  for (std::size_t i = 0; i < with.size(); ++i) {
+    ASSERT_EQ(with[i].state, TrackState::kTracking) << i << " " << with[i].reason;
+    EXPECT_EQ(legs_off(with[i], truth[i]), 0) << i << " " << describe(with[i], truth[i]);
+  }
+  for (const PoseResult& r : without) {
+    EXPECT_EQ(r.state, TrackState::kInit);
+    EXPECT_NE(std::string(r.reason).find("feet joined"), std::string::npos) << r.reason;
+  }
+  // A folded leg (the thigh raised level, the calf tucked under it) is not
+  // about straight (warm_init_leg_reach): a straight guess through its far
+  // end would start the knee on the wrong side; it waits.
+  Tracker folded(fixed_legs());
+  folded.set_known_body(done.body);
+  const auto rf = run(folded, g, 3, [](int) {
+    PuppetParams p;
+    p.hip_flexion = {1.5, 0};
+    p.knee_flexion = {2.2, 0};
+    return p;
+  });
+  for (const PoseResult& r : rf) EXPECT_EQ(r.state, TrackState::kInit) << r.reason;
+}
+
 TEST(Tracker, SplitsTheLegsByTheirSegmentsWhenAnArmHidesTheUpperThighs) {
   // Running strides with the arms hanging against the thighs: each arm's
   // component (V_arm, within L/2 of B) takes the upper thigh it touches, so
