@@ -229,7 +229,7 @@ void Tracker::set_known_body(const Anthropometry& body) {
 
 void Tracker::reserve(const GridSpec& grid) { labeler_.prepare(grid); }
 
-void Tracker::set_body(double stature) {
+void Tracker::set_body(double stature, bool last) {
   const TrackerOptions& o = options_;
   body_.stature = stature;
   body_.head_radius = o.head_radius_ratio * stature;
@@ -338,8 +338,7 @@ void Tracker::set_body(double stature) {
     const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 5);
     std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
     body_.crotch_drop = o.crotch_max_ratio > 0 ? std::min(*q, o.crotch_max_ratio * stature) : *q;
-  } else if (o.measure_crotch && o.crotch_prior_ratio > 0 &&
-             frames_since_init_ >= o.refine_frames) {
+  } else if (o.measure_crotch && o.crotch_prior_ratio > 0 && last) {
     // None seen over the refine frames: the prior's, once they are over.
     body_.crotch_drop = o.crotch_prior_ratio * stature;
   }
@@ -2429,7 +2428,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
         const double c = crotch_extent();
         if (c > 0) crotch_drops_.push_back(c);
       }
-      set_body(stature_sum_ / frames_since_init_);
+      set_body(stature_sum_ / frames_since_init_, frames_since_init_ == options_.refine_frames);
       // The free bones' references follow the measured body while it is
       // refined (the shoulders' width and the pelvis move to the subject's).
       for (std::size_t b = 0; b < kBones.size(); ++b) {

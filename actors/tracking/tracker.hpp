@@ -610,7 +610,9 @@ class Tracker {
   // unless there are two, either side of the midline.
   bool feet_from_leg_components(Eigen::Vector3d (&foot)[2]);
   bool bones_plausible() const;
-  void set_body(double stature);
+  // The body at stature from the measurements so far; last: the refine
+  // frames' final call (the crotch's prior waits for it).
+  void set_body(double stature, bool last = false);
   [[nodiscard]] double shoulder_extent(double* hung = nullptr) const;
   static constexpr int kShoulderBins = 64;
   using ShoulderTops = std::array<float, 2 * kShoulderBins>;
