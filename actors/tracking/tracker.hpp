@@ -206,7 +206,7 @@ struct TrackerOptions {
   // No crotch seen over the refine frames (legs together, or a performer
   // facing between two of four cameras: seen at 45 degrees the near thigh
   // hides the gap and the hull's cones fill it): the crotch this far below
-  // B (/ L_stat; the studio's skeletons' lie 0.38-0.46 L below it) once the
+  // B (/ L_stat; the studio's skeletons' lie 0.36-0.46 L below it) once the
   // refine frames are over, the pelvis and the hips' prior placed from it
   // as from a measured one, the legs measured and split below it (0 = off:
   // the pelvis by pelvis_ratio, the fixed leg ratios, no split).
