@@ -201,7 +201,7 @@ struct TrackerOptions {
   // The measured crotch at most this far below B (/ L_stat; 0 = no bound):
   // thighs whose gap the cameras do not carve (touching, or a performer
   // facing between two cameras) only lower it. The CMU skeletons' crotches
-  // lie 0.39-0.45 L below B.
+  // lie 0.36-0.46 L below B.
   double crotch_max_ratio = 0.46;
   // No crotch seen over the refine frames (legs together, or a performer
   // facing between two of four cameras: seen at 45 degrees the near thigh

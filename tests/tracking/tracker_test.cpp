@@ -1173,6 +1173,16 @@ void add_ghost(const GridSpec& g, const Eigen::Vector3d& base, double r, double 
   std::sort(sets.surface.begin(), sets.surface.end());
 }
 
+// Standing for 35 frames while the body is measured, then walking strides.
+PuppetParams strides_after_standing(int i) {
+  PuppetParams p;
+  if (i < 35) return p;
+  const double ph = 0.35 * (i - 35);
+  p.hip_flexion = {0.4 * std::sin(ph), -0.4 * std::sin(ph)};
+  p.knee_flexion = {0.3 + 0.3 * std::sin(ph - 1.2), 0.3 - 0.3 * std::sin(ph - 1.2)};
+  return p;
+}
+
 TEST(Tracker, LeavesAGhostBelowTheCrotchOutOfTheLegs) {
   // Strides seen from the room's corners leave phantom volumes in the hull
   // at the crossings of the two legs' silhouette cones: here a column at
@@ -1182,14 +1192,6 @@ TEST(Tracker, LeavesAGhostBelowTheCrotchOutOfTheLegs) {
   // within leg_stray_radius of its segments; without that the ghost is
   // mapped onto the right leg's segments, whose knee and foot follow it.
   const GridSpec g = GridSpec::default_volume(128);
-  const auto pose_at = [](int i) {
-    PuppetParams p;
-    if (i < 35) return p;  // standing while the body is measured
-    const double ph = 0.35 * (i - 35);
-    p.hip_flexion = {0.4 * std::sin(ph), -0.4 * std::sin(ph)};
-    p.knee_flexion = {0.3 + 0.3 * std::sin(ph - 1.2), 0.3 - 0.3 * std::sin(ph - 1.2)};
-    return p;
-  };
   struct Count {
     int bad = 0, ghosts = 0, tracked = 0;
   };
@@ -1200,7 +1202,7 @@ TEST(Tracker, LeavesAGhostBelowTheCrotchOutOfTheLegs) {
     Frame f;
     Count c;
     for (int i = 0; i < 80; ++i) {
-      const BodyPose pose = puppet_pose(pose_at(i));
+      const BodyPose pose = puppet_pose(strides_after_standing(i));
       voxelise_body(pose, g, f.sets);
       const Eigen::Vector3d kl = pose.joints[static_cast<std::size_t>(idx(Joint::kKneeL))];
       const Eigen::Vector3d kr = pose.joints[static_cast<std::size_t>(idx(Joint::kKneeR))];
@@ -1236,21 +1238,13 @@ TEST(Tracker, PlacesThePelvisFromTheCrotchPriorWhenNoGapIsSeen) {
   // legs split below it when they stride; without it the pelvis keeps the
   // fixed ratio and the legs are never split.
   const GridSpec g = GridSpec::default_volume(128);
-  const auto pose_at = [](int i) {
-    PuppetParams p;
-    if (i < 35) return p;  // standing while the body is measured
-    const double ph = 0.35 * (i - 35);
-    p.hip_flexion = {0.4 * std::sin(ph), -0.4 * std::sin(ph)};
-    p.knee_flexion = {0.3 + 0.3 * std::sin(ph - 1.2), 0.3 - 0.3 * std::sin(ph - 1.2)};
-    return p;
-  };
   const auto go = [&](double prior, std::vector<PoseResult>& rs) {
     TrackerOptions o;
     o.crotch_prior_ratio = prior;
     Tracker tracker(o);
     Frame f;
     for (int i = 0; i < 60; ++i) {
-      voxelise_body(puppet_pose(pose_at(i)), g, f.sets);
+      voxelise_body(puppet_pose(strides_after_standing(i)), g, f.sets);
       if (i < 35) add_ghost(g, Eigen::Vector3d::Zero(), 0.06, 0.3, 1.1, f.sets);
       rs.push_back(tracker.update(f.input(g, i)));
     }
