@@ -9,6 +9,7 @@
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <utility>
 
@@ -130,6 +131,8 @@ void TrackerOptions::check() const {
           "must be in [0, 1) (of L_stat; 0 = no bound)");
   require(warm_init_leg_reach >= 0 && warm_init_leg_reach <= 1, "warm_init_leg_reach",
           "must be in [0, 1] (of the leg's length)");
+  require(warm_init_folded_fit >= 0 && warm_init_folded_fit < 0.2, "warm_init_folded_fit",
+          "must be in [0, 0.2) (of L_stat; 0 = off)");
   require(crotch_prior_ratio >= 0 && crotch_prior_ratio < 0.6, "crotch_prior_ratio",
           "must be in [0, 0.6) (of L_stat; 0 = off)");
   require(elbow_guess_weight >= 0, "elbow_guess_weight",
@@ -1749,9 +1752,12 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
       }
     }
     // A known body with a foot off the floor: the feet from the legs.
+    Vec3 knee[2];
+    bool folded[2] = {false, false};
     const bool from_legs = comps_.count() < 2 && !joined && warm_init_ &&
                            options_.warm_init_leg_components && body_.crotch_drop > 0 &&
-                           feet_from_leg_components(foot);
+                           feet_from_leg_components(foot, knee, folded);
+    if (!from_legs) folded[0] = folded[1] = false;
     if (comps_.count() < 2 && !joined && !from_legs) {
       out.reason = "feet joined (initialisation needs two foot components)";
       return false;
@@ -1794,11 +1800,14 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     }
     for (int side = 0; side < 2; ++side) {
       const bool right = side == 1;
-      const Vec3 v = foot[(right == zero_right) ? 0 : 1] - p;
+      const int slot = (right == zero_right) ? 0 : 1;
+      const Vec3 v = foot[slot] - p;
       const double n = std::max(v.norm(), 1e-6);
       J(prev_.j, right ? Joint::kHipR : Joint::kHipL) = p;
-      J(prev_.j, right ? Joint::kKneeR : Joint::kKneeL) = p + v * body_.thigh / n;
-      J(prev_.j, right ? Joint::kFootR : Joint::kFootL) = p + v * (body_.thigh + body_.calf) / n;
+      J(prev_.j, right ? Joint::kKneeR : Joint::kKneeL) =
+          folded[slot] ? knee[slot] : p + v * body_.thigh / n;
+      J(prev_.j, right ? Joint::kFootR : Joint::kFootL) =
+          folded[slot] ? foot[slot] : p + v * (body_.thigh + body_.calf) / n;
     }
   }
   // Section 4.5: point-to-line mapping onto the previous leg segments,
@@ -1988,6 +1997,10 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
     out.reason = "legs not found";
     return false;
   }
+  if (!init && options_.folded_leg_fit && options_.warm_init_folded_fit > 0 &&
+      body_.crotch_drop > 0) {
+    out.legs_folded = refit_folded_legs();
+  }
   if (!init && options_.foot_plant_frames > 0) update_plants();
   return true;
 }
@@ -2165,7 +2178,9 @@ bool two_largest(const Components& c, std::size_t total, std::size_t& a, std::si
 
 }  // namespace
 
-bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2]) {
+bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2], Eigen::Vector3d (&knee)[2],
+                                       bool (&folded)[2]) {
+  folded[0] = folded[1] = false;
   const double cut = body_.crotch_drop + grid_.voxel_size().z();
   const Components& legs = label_below(cut);
   if (set_c_.empty() || legs.count() < 2) return false;
@@ -2180,7 +2195,7 @@ bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2]) {
     for (std::uint32_t m : comp) lat[i] += (pts_[set_c_[m]].cast<double>() - cur_.b).dot(cur_.l2r);
     lat[i] /= static_cast<double>(comp.size());
   }
-  if (lat[0] * lat[1] >= 0 || std::abs(lat[0] - lat[1]) < 0.04) return false;
+  if (std::abs(lat[0] - lat[1]) < 0.04) return false;
   const Vec3 p = cur_.p;
   // A leg running out of the volume (a walk-in's trailing leg) has no far
   // end to take: within a voxel and a half of a side face, none.
@@ -2191,16 +2206,33 @@ bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2]) {
     const Point3f& q = pts_[m];
     if (q.x() < lo.x() || q.x() > hi.x() || q.y() < lo.y() || q.y() > hi.y()) return false;
   }
+  // The far end from the pelvis cap: the voxel farthest from it.
+  double far[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    for (std::uint32_t m : legs.component(i == 0 ? a : b)) {
+      far[i] = std::max(far[i], (pts_[set_c_[m]].cast<double>() - p).norm());
+    }
+  }
+  // A leg about straight: a folded one (a thigh raised, its calf tucked
+  // under) would start from a straight guess through its knee. At most one
+  // folded leg, found by the search.
+  const double reach = options_.warm_init_leg_reach * (body_.thigh + body_.calf);
+  const bool short0 = far[0] < reach;
+  const bool short1 = far[1] < reach;
+  if ((short0 && short1) || ((short0 || short1) && options_.warm_init_folded_fit <= 0)) {
+    return false;
+  }
   for (int i = 0; i < 2; ++i) {
     const auto comp = legs.component(i == 0 ? a : b);
-    // The far end from the pelvis cap: the centroid of the voxels within
-    // 0.05 L_stat of the farthest one (a raised foot, or a foot down).
-    double far = 0;
-    for (std::uint32_t m : comp) far = std::max(far, (pts_[set_c_[m]].cast<double>() - p).norm());
-    // A leg about straight: a folded one (a thigh raised, its calf tucked
-    // under) would start from a straight guess through its knee.
-    if (far < options_.warm_init_leg_reach * (body_.thigh + body_.calf)) return false;
-    const double near = far - 0.05 * body_.stature;
+    const int slot = lat[i] > lat[1 - i] ? 0 : 1;
+    if (i == 0 ? short0 : short1) {
+      if (!fit_folded_leg(comp, slot == 0, knee[slot], foot[slot])) return false;
+      folded[slot] = true;
+      continue;
+    }
+    // The centroid of the voxels within 0.05 L_stat of the far end (a
+    // raised foot, or a foot down).
+    const double near = far[i] - 0.05 * body_.stature;
     Vec3 s = Vec3::Zero();
     int n = 0;
     for (std::uint32_t m : comp) {
@@ -2210,9 +2242,149 @@ bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2]) {
         ++n;
       }
     }
-    foot[lat[i] > 0 ? 0 : 1] = s / std::max(n, 1);
+    foot[slot] = s / std::max(n, 1);
   }
   return true;
+}
+
+int Tracker::refit_folded_legs() {
+  const double cut = body_.crotch_drop + grid_.voxel_size().z();
+  const Components& legs = label_below(cut);
+  if (set_c_.empty() || legs.count() < 2) return 0;
+  std::size_t ab[2] = {0, 0};
+  if (!two_largest(legs, set_c_.size(), ab[0], ab[1])) return 0;
+  const Vec3 p = cur_.p;
+  double lat[2] = {0, 0};
+  double far[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    const auto comp = legs.component(ab[i]);
+    for (std::uint32_t m : comp) {
+      const Vec3 q = pts_[set_c_[m]].cast<double>();
+      lat[i] += (q - cur_.b).dot(cur_.l2r);
+      far[i] = std::max(far[i], (q - p).norm());
+    }
+    lat[i] /= static_cast<double>(comp.size());
+  }
+  const double reach = options_.warm_init_leg_reach * (body_.thigh + body_.calf);
+  // Exactly one leg folded.
+  if ((far[0] < reach) == (far[1] < reach)) return 0;
+  const int i = far[0] < reach ? 0 : 1;
+  // Each component's side by a vote of its voxels for the nearer of the
+  // previous frame's legs (a folded leg swung across the standing one lies
+  // on its far side); the two must differ.
+  const auto vote_right = [&](std::span<const std::uint32_t> comp) {
+    const Point3f seg[4][2] = {
+        {J(prev_.j, Joint::kHipL).cast<float>(), J(prev_.j, Joint::kKneeL).cast<float>()},
+        {J(prev_.j, Joint::kKneeL).cast<float>(), J(prev_.j, Joint::kFootL).cast<float>()},
+        {J(prev_.j, Joint::kHipR).cast<float>(), J(prev_.j, Joint::kKneeR).cast<float>()},
+        {J(prev_.j, Joint::kKneeR).cast<float>(), J(prev_.j, Joint::kFootR).cast<float>()}};
+    long right = 0;
+    long left = 0;
+    for (std::uint32_t m : comp) {
+      const Point3f& q = pts_[set_c_[m]];
+      const float dl = std::min(distance_to_segment_sq(q, seg[0][0], seg[0][1]),
+                                distance_to_segment_sq(q, seg[1][0], seg[1][1]));
+      const float dr = std::min(distance_to_segment_sq(q, seg[2][0], seg[2][1]),
+                                distance_to_segment_sq(q, seg[3][0], seg[3][1]));
+      (dr < dl ? right : left) += 1;
+    }
+    return right > left;
+  };
+  const auto comp = legs.component(ab[i]);
+  const bool right = vote_right(comp);
+  if (vote_right(legs.component(ab[1 - i])) == right) return 0;
+  const Joint foot_j = right ? Joint::kFootR : Joint::kFootL;
+  Vec3 knee, foot;
+  if (!fit_folded_leg(comp, right, knee, foot)) return 0;
+  J(cur_.j, right ? Joint::kKneeR : Joint::kKneeL) = knee;
+  J(cur_.j, foot_j) = foot;
+  J(cur_.j, right ? Joint::kHipR : Joint::kHipL) = hip_prior(right);
+  return 1;
+}
+
+bool Tracker::fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Vec3& knee,
+                             Vec3& foot) {
+  const double h = body_.stature;
+  const Vec3 hip = hip_prior(right);
+  const Point3f hipf = hip.cast<float>();
+  // The hull's occupancy, to keep both bones inside it.
+  if (!(fold_occ_.spec() == grid_) || fold_occ_.words().empty()) fold_occ_.reset(grid_);
+  fold_occ_.clear();
+  for (std::uint32_t id : ids_) fold_occ_.set(id);
+  const Vec3 vs = grid_.voxel_size();
+  const auto inside = [&](const Vec3& q) {
+    const Vec3 c = (q - grid_.min).cwiseQuotient(vs);
+    const int x = static_cast<int>(std::floor(c.x()));
+    const int y = static_cast<int>(std::floor(c.y()));
+    const int z = static_cast<int>(std::floor(c.z()));
+    if (x < 0 || y < 0 || z < 0 || x >= grid_.nx || y >= grid_.ny || z >= grid_.nz) return false;
+    return fold_occ_.get(x, y, z);
+  };
+  // The share of a bone inside the hull from `from` of its length on (the
+  // thigh's hip end lies in the pelvis), one sample a voxel.
+  const double step = vs.minCoeff();
+  const auto inside_share = [&](const Vec3& a, const Vec3& b, double from) {
+    const double len = (b - a).norm();
+    const int n = std::max(2, static_cast<int>(std::ceil(len * (1 - from) / step)));
+    int in = 0;
+    for (int k = 0; k <= n; ++k) in += inside(a + (b - a) * (from + (1 - from) * k / n)) ? 1 : 0;
+    return static_cast<double>(in) / (n + 1);
+  };
+  // Knees at L_thigh from the hip's prior, over kDirs directions spread
+  // evenly on the sphere, with the thigh inside the hull; feet among the
+  // component's voxels within 0.03 L_stat of L_calf from the knee (at most
+  // kCand, evenly strided), with the calf inside the hull. Each pair is
+  // scored by at most kScored of the component's voxels: the mean of their
+  // squared distances to the nearer bone, capped at (0.1 L_stat)^2.
+  constexpr int kDirs = 512;
+  constexpr int kRadii = 3;
+  constexpr std::array<double, kRadii> kRadius = {0.9, 1.05, 1.2};
+  constexpr std::size_t kCand = 40;
+  constexpr std::size_t kScored = 300;
+  const auto calf_lo = static_cast<float>(0.85 * body_.calf);
+  const auto calf_hi = static_cast<float>(1.1 * body_.calf);
+  const auto cap2 = static_cast<float>(0.01 * h * h);
+  fold_pts_.clear();
+  const std::size_t stride = std::max<std::size_t>(1, (comp.size() + kScored - 1) / kScored);
+  for (std::size_t m = 0; m < comp.size(); m += stride) fold_pts_.push_back(pts_[set_c_[comp[m]]]);
+  if (fold_pts_.empty()) return false;
+  float best = std::numeric_limits<float>::max();
+  const double golden = std::numbers::pi * (3 - std::sqrt(5.0));
+  for (int d = 0; d < kDirs * kRadii; ++d) {
+    const int e = d % kDirs;
+    const double z = 1 - (2 * e + 1) / static_cast<double>(kDirs);
+    const double r = std::sqrt(1 - z * z);
+    const Vec3 u(r * std::cos(golden * e), r * std::sin(golden * e), z);
+    const Vec3 k = hip + kRadius[d / kDirs] * body_.thigh * u;
+    if (!inside(k) || inside_share(hip, k, 0.3) < 0.8) continue;
+    const Point3f kf = k.cast<float>();
+    fold_feet_.clear();
+    for (std::uint32_t m : comp) {
+      const Point3f& q = pts_[set_c_[m]];
+      const float dq = (q - kf).norm();
+      if (dq > calf_lo && dq < calf_hi) fold_feet_.push_back(q);
+    }
+    const std::size_t nf = fold_feet_.size();
+    const std::size_t take = std::min(nf, kCand);
+    for (std::size_t c = 0; c < take; ++c) {
+      const Point3f& f = fold_feet_[c * nf / take];
+      if (inside_share(k, f.cast<double>(), 0) < 0.7) continue;
+      float sum = 0;
+      for (const Point3f& q : fold_pts_) {
+        sum +=
+            std::min({distance_to_segment_sq(q, hipf, kf), distance_to_segment_sq(q, kf, f), cap2});
+        if (sum >= best) break;
+      }
+      if (sum < best) {
+        best = sum;
+        knee = k;
+        foot = f.cast<double>();
+      }
+    }
+  }
+  if (best == std::numeric_limits<float>::max()) return false;
+  const double rms = std::sqrt(static_cast<double>(best) / static_cast<double>(fold_pts_.size()));
+  return rms <= options_.warm_init_folded_fit * h;
 }
 
 bool Tracker::split_legs_below_crotch(const Point3f (&seg)[4][2]) {

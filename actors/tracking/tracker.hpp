@@ -415,6 +415,21 @@ struct TrackerOptions {
   // ... each component reaching at least this share of the leg's length
   // (thigh + calf) from the pelvis cap: a leg about straight.
   double warm_init_leg_reach = 0.7;
+  // ... or, one leg about straight, the other folded (a thigh raised, its
+  // calf tucked under: a passe, an attitude): the folded leg's knee and
+  // foot from a search over its component's voxels (knee at L_thigh from
+  // the hip's prior, foot at L_calf from the knee) for the two segments
+  // nearest its voxels, kept if their mean distance (each voxel's to the
+  // nearer segment, capped at 0.1 L_stat) is at most this / L_stat
+  // (0 = off: both legs must reach).
+  double warm_init_folded_fit = 0.05;
+  // While tracking, a leg folded the same way (its component below the
+  // crotch reaching less than warm_init_leg_reach of the leg from the
+  // pelvis cap, the other leg's reaching more) takes its knee and foot
+  // from the same search when it fits within warm_init_folded_fit: point-
+  // to-line mapping loses a folded leg swung round (a rond de jambe, a
+  // kick with the knee turned out).
+  bool folded_leg_fit = true;
 
   bool filter = false;  // One-Euro smoothing of the output joints (off for evaluation)
   OneEuroOptions one_euro{};
@@ -493,6 +508,7 @@ struct PoseResult {
   int active_voxels = 0;
   bool legs_split = false;     // the legs came from their two components below the crotch
   bool legs_reset = false;     // the legs were found again from the feet (leg_reset_ratio)
+  int legs_folded = 0;         // legs placed by the folded-leg search (folded_leg_fit)
   bool feet_planted = false;   // floor components went to planted feet (foot_plant_frames)
   bool warm_init = false;      // initialised again with the measured body (warm_reinit)
   bool arm_swap = false;       // the hands' sides were swapped by the arms' hull evidence
@@ -607,8 +623,17 @@ class Tracker {
   bool upper_thigh_lateral(std::span<const std::uint32_t> comp, double cut, double& lat) const;
   // A warm initialisation's feet from the legs' two components below the
   // crotch (warm_init_leg_components): [0] the right, [1] the left; false
-  // unless there are two, either side of the midline.
-  bool feet_from_leg_components(Eigen::Vector3d (&foot)[2]);
+  // unless there are two, either side of the midline. folded[i]: that leg's
+  // knee[i] and foot[i] come from the folded-leg search
+  // (warm_init_folded_fit); otherwise knee[i] is unset.
+  bool feet_from_leg_components(Eigen::Vector3d (&foot)[2], Eigen::Vector3d (&knee)[2],
+                                bool (&folded)[2]);
+  // The folded-leg search over a label_below component (positions in
+  // set_c_); false if no pair of segments fits within warm_init_folded_fit.
+  bool fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Eigen::Vector3d& knee,
+                      Eigen::Vector3d& foot);
+  // folded_leg_fit on this frame's legs; the number of legs it placed.
+  int refit_folded_legs();
   bool bones_plausible() const;
   // The body at stature from the measurements so far; last: the refine
   // frames' final call (the crotch's prior waits for it).
@@ -660,9 +685,11 @@ class Tracker {
   // Knees in the torso frame (along D_t2d from B, outwards, forwards) over
   // the refine frames, for the thigh length from the hips' prior.
   std::vector<Eigen::Vector3d> knees_local_;
-  std::vector<Eigen::Vector3d> feet_local_;  // ankles, the same frame, for the leg length
-  std::vector<double> foot_reaches_;         // feet on upright shanks over the refine frames
-  bool measuring_ = false;                   // this frame is one of the refine frames
+  std::vector<Eigen::Vector3d> feet_local_;    // ankles, the same frame, for the leg length
+  std::vector<double> foot_reaches_;           // feet on upright shanks over the refine frames
+  std::vector<Point3f> fold_pts_, fold_feet_;  // fit_folded_leg's scratch
+  Occupancy fold_occ_;                         // fit_folded_leg's hull
+  bool measuring_ = false;                     // this frame is one of the refine frames
   Pose prev_{};
   Pose cur_{};
   Joints15 last_good_ = zero_joints();  // joints of the last tracked frame

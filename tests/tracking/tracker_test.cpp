@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <iterator>
 #include <numbers>
@@ -1324,16 +1325,79 @@ TEST(Tracker, InitialisesAKnownBodyStandingOnOneLeg) {
   }
   // A folded leg (the thigh raised level, the calf tucked under it) is not
   // about straight (warm_init_leg_reach): a straight guess through its far
-  // end would start the knee on the wrong side; it waits.
-  Tracker folded(fixed_legs());
-  folded.set_known_body(done.body);
-  const auto rf = run(folded, g, 3, [](int) {
+  // end would start the knee on the wrong side. The folded-leg search
+  // (warm_init_folded_fit) places its knee and foot; without it, it waits.
+  const auto folded_leg = [](int) {
     PuppetParams p;
     p.hip_flexion = {1.5, 0};
     p.knee_flexion = {2.2, 0};
     return p;
-  });
-  for (const PoseResult& r : rf) EXPECT_EQ(r.state, TrackState::kInit) << r.reason;
+  };
+  const auto fold = [&](double fit, std::vector<BodyPose>& poses) {
+    TrackerOptions o = fixed_legs();
+    o.warm_init_folded_fit = fit;
+    Tracker t(o);
+    t.set_known_body(done.body);
+    return run(t, g, 3, folded_leg, &poses);
+  };
+  std::vector<BodyPose> truth_fold, truth_wait;
+  const auto rf = fold(TrackerOptions{}.warm_init_folded_fit, truth_fold);
+  for (std::size_t i = 0; i < rf.size(); ++i) {
+    ASSERT_EQ(rf[i].state, TrackState::kTracking) << i << " " << rf[i].reason;
+    EXPECT_EQ(legs_off(rf[i], truth_fold[i]), 0) << i << " " << describe(rf[i], truth_fold[i]);
+  }
+  for (const PoseResult& r : fold(0, truth_wait)) {
+    EXPECT_EQ(r.state, TrackState::kInit) << r.reason;
+  }
+}
+
+TEST(Tracker, TracksAFoldedLeg) {
+  // Standing on the right leg, the left one raised and folded (the thigh
+  // level, the calf tucked under it: a passe) over 8 frames, then held. The
+  // folded leg's component below the crotch reaches less than
+  // warm_init_leg_reach of the leg: its knee and foot come from the
+  // folded-leg search (folded_leg_fit), never on the standing frames.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p = stepping_legs_apart(i);
+    if (i < 35) return p;
+    const double t = std::min(1.0, (i - 35) / 8.0);
+    p.hip_flexion = {1.5 * t, 0};
+    p.knee_flexion = {2.4 * t, 0};
+    return p;
+  };
+  const auto go = [&](bool fit, int& folded, int& held_off) {
+    TrackerOptions o = fixed_legs();
+    o.folded_leg_fit = fit;
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 55, script, &truth);
+    folded = 0;
+    held_off = 0;
+    for (std::size_t i = 0; i < rs.size(); ++i) {
+      if (i < 35) {
+        EXPECT_EQ(rs[i].legs_folded, 0) << i;
+        continue;
+      }
+      EXPECT_EQ(rs[i].state, TrackState::kTracking) << i << " " << rs[i].reason;
+      folded += rs[i].legs_folded;
+      if (i < 43) continue;
+      // The knee at L_thigh from the hips' prior, which lies 7-8 cm off
+      // the puppet's hip here: within 12 cm.
+      for (Joint k : {Joint::kKneeL, Joint::kFootL}) {
+        held_off += joint_error(rs[i], truth[i], idx(k)) > 0.12 ? 1 : 0;
+      }
+    }
+  };
+  int folded_on = 0, off_on = 0, folded_off = 0, off_off = 0;
+  go(true, folded_on, off_on);
+  go(false, folded_off, off_off);
+  EXPECT_GE(folded_on, 10);
+  EXPECT_EQ(off_on, 0);
+  EXPECT_EQ(folded_off, 0);
+  std::fprintf(stderr,
+               "folded leg held: %d of 24 estimates off by > 12 cm with the search, %d without\n",
+               off_on, off_off);
 }
 
 TEST(Tracker, SplitsTheLegsByTheirSegmentsWhenAnArmHidesTheUpperThighs) {
