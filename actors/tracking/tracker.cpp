@@ -1712,6 +1712,7 @@ void Tracker::fit_shoulders() {
 
 bool Tracker::fit_legs(bool init, PoseResult& out) {
   const Vec3 up = -cur_.t2d;
+  labelled_cut_ = -1;
   if (init) {
     // Section 5: two foot components below L_stat / 8 give coarse legs.
     const double zmax = grid_.min.z() + options_.feet_height_ratio * body_.stature;
@@ -2008,6 +2009,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
 bool Tracker::split_feet_at_plants() {
   if (!cur_.planted[0] && !cur_.planted[1]) return false;
   const auto zmax = static_cast<float>(grid_.min.z() + options_.feet_height_ratio * body_.stature);
+  labelled_cut_ = -1;  // set_c_ and hand_comps_ are the feet's now
   set_c_.clear();
   tmp_ids_.clear();
   for (std::size_t k = 0; k < pts_.size(); ++k) {
@@ -2123,6 +2125,7 @@ const Components& Tracker::label_below(double cut) {
   const Point3f bf = cur_.b.cast<float>();
   const Point3f df = cur_.t2d.cast<float>();
   const auto cutf = static_cast<float>(cut);
+  labelled_cut_ = cut;
   set_c_.clear();
   tmp_ids_.clear();
   for (std::size_t k = 0; k < pts_.size(); ++k) {
@@ -2249,7 +2252,9 @@ bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2], Eigen::Vector
 
 int Tracker::refit_folded_legs() {
   const double cut = body_.crotch_drop + grid_.voxel_size().z();
-  const Components& legs = label_below(cut);
+  // This frame's split of the legs labelled the same voxels, unless the
+  // feet's plants took the buffers since.
+  const Components& legs = labelled_cut_ == cut ? hand_comps_ : label_below(cut);
   if (set_c_.empty() || legs.count() < 2) return 0;
   std::size_t ab[2] = {0, 0};
   if (!two_largest(legs, set_c_.size(), ab[0], ab[1])) return 0;

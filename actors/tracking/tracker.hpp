@@ -689,7 +689,8 @@ class Tracker {
   std::vector<double> foot_reaches_;           // feet on upright shanks over the refine frames
   std::vector<Point3f> fold_pts_, fold_feet_;  // fit_folded_leg's scratch
   Occupancy fold_occ_;                         // fit_folded_leg's hull
-  bool measuring_ = false;                     // this frame is one of the refine frames
+  double labelled_cut_ = -1;  // label_below's cut while set_c_ and hand_comps_ hold its labels
+  bool measuring_ = false;    // this frame is one of the refine frames
   Pose prev_{};
   Pose cur_{};
   Joints15 last_good_ = zero_joints();  // joints of the last tracked frame
