@@ -2301,9 +2301,14 @@ int Tracker::refit_folded_legs() {
   const Joint foot_j = right ? Joint::kFootR : Joint::kFootL;
   Vec3 knee, foot;
   if (!fit_folded_leg(comp, right, knee, foot)) return 0;
+  // The bones at the body's lengths (the search's knee lies at 0.9-1.2
+  // L_thigh from the prior, its foot at 0.85-1.1 L_calf): the ankle along
+  // the calf found, the hip towards the prior, as from the usual fit.
+  const Vec3 up = -cur_.t2d;
   J(cur_.j, right ? Joint::kKneeR : Joint::kKneeL) = knee;
-  J(cur_.j, foot_j) = foot;
-  J(cur_.j, right ? Joint::kHipR : Joint::kHipL) = hip_prior(right);
+  J(cur_.j, foot_j) = knee + unit_or(foot - knee, -up) * body_.calf;
+  J(cur_.j, right ? Joint::kHipR : Joint::kHipL) =
+      knee + unit_or(hip_prior(right) - knee, up) * body_.thigh;
   return 1;
 }
 

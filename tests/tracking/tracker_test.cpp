@@ -1381,6 +1381,14 @@ TEST(Tracker, TracksAFoldedLeg) {
       }
       EXPECT_EQ(rs[i].state, TrackState::kTracking) << i << " " << rs[i].reason;
       folded += rs[i].legs_folded;
+      if (rs[i].legs_folded > 0) {
+        // Bone lengths kept: the thigh and calf at the body's lengths.
+        const auto& j = rs[i].joints;
+        EXPECT_NEAR((j[idx(Joint::kKneeL)] - j[idx(Joint::kHipL)]).norm(), rs[i].body.thigh, 1e-6)
+            << i;
+        EXPECT_NEAR((j[idx(Joint::kFootL)] - j[idx(Joint::kKneeL)]).norm(), rs[i].body.calf, 1e-6)
+            << i;
+      }
       if (i < 43) continue;
       // The knee at L_thigh from the hips' prior, which lies 7-8 cm off
       // the puppet's hip here: within 12 cm.
