@@ -528,6 +528,7 @@ bool Tracker::load(const TrackerInput& in, PoseResult& out) {
   grid_ = in.grid;
   voxel_size_ = grid_.voxel_size();
   ids_.clear();
+  hull_ = options_.use_hull ? in.hull : nullptr;
   if (options_.use_hull && in.hull != nullptr) {
     HULLCAP_CHECK(in.hull->spec() == in.grid, "tracker input: hull grid differs from input grid");
     const auto& words = in.hull->words();
@@ -2250,6 +2251,20 @@ bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2], Eigen::Vector
   return true;
 }
 
+bool Tracker::votes_right(std::span<const std::uint32_t> comp, const Point3f (&seg)[4][2]) const {
+  long right = 0;
+  long left = 0;
+  for (std::uint32_t m : comp) {
+    const Point3f& q = pts_[set_c_[m]];
+    const float dl = std::min(distance_to_segment_sq(q, seg[0][0], seg[0][1]),
+                              distance_to_segment_sq(q, seg[1][0], seg[1][1]));
+    const float dr = std::min(distance_to_segment_sq(q, seg[2][0], seg[2][1]),
+                              distance_to_segment_sq(q, seg[3][0], seg[3][1]));
+    (dr < dl ? right : left) += 1;
+  }
+  return right > left;
+}
+
 int Tracker::refit_folded_legs() {
   const double cut = body_.crotch_drop + grid_.voxel_size().z();
   // This frame's split of the legs labelled the same voxels, unless the
@@ -2258,46 +2273,29 @@ int Tracker::refit_folded_legs() {
   if (set_c_.empty() || legs.count() < 2) return 0;
   std::size_t ab[2] = {0, 0};
   if (!two_largest(legs, set_c_.size(), ab[0], ab[1])) return 0;
-  const Vec3 p = cur_.p;
-  double lat[2] = {0, 0};
-  double far[2] = {0, 0};
+  // Each component's reach from the pelvis cap (squared).
+  const Point3f p = cur_.p.cast<float>();
+  float far2[2] = {0, 0};
   for (int i = 0; i < 2; ++i) {
-    const auto comp = legs.component(ab[i]);
-    for (std::uint32_t m : comp) {
-      const Vec3 q = pts_[set_c_[m]].cast<double>();
-      lat[i] += (q - cur_.b).dot(cur_.l2r);
-      far[i] = std::max(far[i], (q - p).norm());
+    for (std::uint32_t m : legs.component(ab[i])) {
+      far2[i] = std::max(far2[i], (pts_[set_c_[m]] - p).squaredNorm());
     }
-    lat[i] /= static_cast<double>(comp.size());
   }
-  const double reach = options_.warm_init_leg_reach * (body_.thigh + body_.calf);
+  const auto reach = static_cast<float>(options_.warm_init_leg_reach * (body_.thigh + body_.calf));
   // Exactly one leg folded.
-  if ((far[0] < reach) == (far[1] < reach)) return 0;
-  const int i = far[0] < reach ? 0 : 1;
+  if ((far2[0] < reach * reach) == (far2[1] < reach * reach)) return 0;
+  const int i = far2[0] < reach * reach ? 0 : 1;
   // Each component's side by a vote of its voxels for the nearer of the
   // previous frame's legs (a folded leg swung across the standing one lies
   // on its far side); the two must differ.
-  const auto vote_right = [&](std::span<const std::uint32_t> comp) {
-    const Point3f seg[4][2] = {
-        {J(prev_.j, Joint::kHipL).cast<float>(), J(prev_.j, Joint::kKneeL).cast<float>()},
-        {J(prev_.j, Joint::kKneeL).cast<float>(), J(prev_.j, Joint::kFootL).cast<float>()},
-        {J(prev_.j, Joint::kHipR).cast<float>(), J(prev_.j, Joint::kKneeR).cast<float>()},
-        {J(prev_.j, Joint::kKneeR).cast<float>(), J(prev_.j, Joint::kFootR).cast<float>()}};
-    long right = 0;
-    long left = 0;
-    for (std::uint32_t m : comp) {
-      const Point3f& q = pts_[set_c_[m]];
-      const float dl = std::min(distance_to_segment_sq(q, seg[0][0], seg[0][1]),
-                                distance_to_segment_sq(q, seg[1][0], seg[1][1]));
-      const float dr = std::min(distance_to_segment_sq(q, seg[2][0], seg[2][1]),
-                                distance_to_segment_sq(q, seg[3][0], seg[3][1]));
-      (dr < dl ? right : left) += 1;
-    }
-    return right > left;
-  };
+  const Point3f seg[4][2] = {
+      {J(prev_.j, Joint::kHipL).cast<float>(), J(prev_.j, Joint::kKneeL).cast<float>()},
+      {J(prev_.j, Joint::kKneeL).cast<float>(), J(prev_.j, Joint::kFootL).cast<float>()},
+      {J(prev_.j, Joint::kHipR).cast<float>(), J(prev_.j, Joint::kKneeR).cast<float>()},
+      {J(prev_.j, Joint::kKneeR).cast<float>(), J(prev_.j, Joint::kFootR).cast<float>()}};
   const auto comp = legs.component(ab[i]);
-  const bool right = vote_right(comp);
-  if (vote_right(legs.component(ab[1 - i])) == right) return 0;
+  const bool right = votes_right(comp, seg);
+  if (votes_right(legs.component(ab[1 - i]), seg) == right) return 0;
   const Joint foot_j = right ? Joint::kFootR : Joint::kFootL;
   Vec3 knee, foot;
   if (!fit_folded_leg(comp, right, knee, foot)) return 0;
@@ -2317,18 +2315,19 @@ bool Tracker::fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Ve
   const double h = body_.stature;
   const Vec3 hip = hip_prior(right);
   const Point3f hipf = hip.cast<float>();
-  // The hull's occupancy, to keep both bones inside it.
-  if (!(fold_occ_.spec() == grid_) || fold_occ_.words().empty()) fold_occ_.reset(grid_);
-  fold_occ_.clear();
-  for (std::uint32_t id : ids_) fold_occ_.set(id);
+  // The hull's occupancy, to keep both bones inside it: the input's, or
+  // the voxels the tracker was given.
+  const Occupancy* occ = hull_;
+  if (occ == nullptr) {
+    if (!(fold_occ_.spec() == grid_) || fold_occ_.words().empty()) fold_occ_.reset(grid_);
+    fold_occ_.clear();
+    for (std::uint32_t id : ids_) fold_occ_.set(id);
+    occ = &fold_occ_;
+  }
   const Vec3 vs = grid_.voxel_size();
   const auto inside = [&](const Vec3& q) {
-    const Vec3 c = (q - grid_.min).cwiseQuotient(vs);
-    const int x = static_cast<int>(std::floor(c.x()));
-    const int y = static_cast<int>(std::floor(c.y()));
-    const int z = static_cast<int>(std::floor(c.z()));
-    if (x < 0 || y < 0 || z < 0 || x >= grid_.nx || y >= grid_.ny || z >= grid_.nz) return false;
-    return fold_occ_.get(x, y, z);
+    Eigen::Vector3i v;
+    return grid_.locate(q, &v) && occ->get(v.x(), v.y(), v.z());
   };
   // The share of a bone inside the hull from `from` of its length on (the
   // thigh's hip end lies in the pelvis), one sample a voxel.
@@ -2421,16 +2420,7 @@ bool Tracker::split_legs_below_crotch(const Point3f (&seg)[4][2]) {
     // each component goes to the leg whose (predicted) segments are nearer
     // most of its voxels, when the two components choose different legs.
     for (int i = 0; i < 2; ++i) {
-      long right = 0, left = 0;
-      for (std::uint32_t m : legs.component(i == 0 ? a : b)) {
-        const Point3f& q = pts_[set_c_[m]];
-        const float dl = std::min(distance_to_segment_sq(q, seg[0][0], seg[0][1]),
-                                  distance_to_segment_sq(q, seg[1][0], seg[1][1]));
-        const float dr = std::min(distance_to_segment_sq(q, seg[2][0], seg[2][1]),
-                                  distance_to_segment_sq(q, seg[3][0], seg[3][1]));
-        (dr < dl ? right : left) += 1;
-      }
-      side[i] = static_cast<std::int8_t>(right > left ? 1 : 0);
+      side[i] = static_cast<std::int8_t>(votes_right(legs.component(i == 0 ? a : b), seg) ? 1 : 0);
     }
     if (side[0] == side[1]) return false;
   } else {

@@ -632,6 +632,9 @@ class Tracker {
   // set_c_); false if no pair of segments fits within warm_init_folded_fit.
   bool fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Eigen::Vector3d& knee,
                       Eigen::Vector3d& foot);
+  // Whether most of a label_below component's voxels (positions in set_c_)
+  // lie nearer the right leg's segments seg[2..3] than the left's seg[0..1].
+  bool votes_right(std::span<const std::uint32_t> comp, const Point3f (&seg)[4][2]) const;
   // folded_leg_fit on this frame's legs; the number of legs it placed.
   int refit_folded_legs();
   bool bones_plausible() const;
@@ -688,7 +691,8 @@ class Tracker {
   std::vector<Eigen::Vector3d> feet_local_;    // ankles, the same frame, for the leg length
   std::vector<double> foot_reaches_;           // feet on upright shanks over the refine frames
   std::vector<Point3f> fold_pts_, fold_feet_;  // fit_folded_leg's scratch
-  Occupancy fold_occ_;                         // fit_folded_leg's hull
+  Occupancy fold_occ_;                         // fit_folded_leg's hull when the input has none
+  const Occupancy* hull_ = nullptr;            // this update's input hull (use_hull), or null
   double labelled_cut_ = -1;  // label_below's cut while set_c_ and hand_comps_ hold its labels
   bool measuring_ = false;    // this frame is one of the refine frames
   Pose prev_{};
