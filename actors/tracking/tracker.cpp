@@ -131,6 +131,8 @@ void TrackerOptions::check() const {
           "must be in [0, 1) (of L_stat; 0 = no bound)");
   require(warm_init_leg_reach >= 0 && warm_init_leg_reach <= 1, "warm_init_leg_reach",
           "must be in [0, 1] (of the leg's length)");
+  require(folded_leg_hip_shift >= 0 && folded_leg_hip_shift < 0.5, "folded_leg_hip_shift",
+          "must be in [0, 0.5) (of L_stat; 0 = off)");
   require(warm_init_folded_fit >= 0 && warm_init_folded_fit < 0.2, "warm_init_folded_fit",
           "must be in [0, 0.2) (of L_stat; 0 = off)");
   require(crotch_prior_ratio >= 0 && crotch_prior_ratio < 0.6, "crotch_prior_ratio",
@@ -2002,6 +2004,9 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   if (!init && options_.folded_leg_fit && options_.warm_init_folded_fit > 0 &&
       body_.crotch_drop > 0) {
     out.legs_folded = refit_folded_legs();
+    if (out.legs_folded == 0 && options_.folded_leg_hip_shift > 0) {
+      out.legs_folded = refit_displaced_leg() ? 1 : 0;
+    }
   }
   if (!init && options_.foot_plant_frames > 0) update_plants();
   return true;
@@ -2230,7 +2235,9 @@ bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2], Eigen::Vector
     const auto comp = legs.component(i == 0 ? a : b);
     const int slot = lat[i] > lat[1 - i] ? 0 : 1;
     if (i == 0 ? short0 : short1) {
-      if (!fit_folded_leg(comp, slot == 0, knee[slot], foot[slot])) return false;
+      fold_ids_.clear();
+      for (std::uint32_t m : comp) fold_ids_.push_back(set_c_[m]);
+      if (!fit_folded_leg(fold_ids_, slot == 0, knee[slot], foot[slot])) return false;
       folded[slot] = true;
       continue;
     }
@@ -2296,22 +2303,68 @@ int Tracker::refit_folded_legs() {
   const auto comp = legs.component(ab[i]);
   const bool right = votes_right(comp, seg);
   if (votes_right(legs.component(ab[1 - i]), seg) == right) return 0;
-  const Joint foot_j = right ? Joint::kFootR : Joint::kFootL;
   Vec3 knee, foot;
-  if (!fit_folded_leg(comp, right, knee, foot)) return 0;
+  fold_ids_.clear();
+  for (std::uint32_t m : comp) fold_ids_.push_back(set_c_[m]);
+  if (!fit_folded_leg(fold_ids_, right, knee, foot)) return 0;
+  place_folded_leg(right, knee, foot);
+  return 1;
+}
+
+void Tracker::place_folded_leg(bool right, const Vec3& knee, const Vec3& foot) {
   // The bones at the body's lengths (the search's knee lies at 0.9-1.2
   // L_thigh from the prior, its foot at 0.85-1.1 L_calf): the ankle along
   // the calf found, the hip towards the prior, as from the usual fit.
   const Vec3 up = -cur_.t2d;
   J(cur_.j, right ? Joint::kKneeR : Joint::kKneeL) = knee;
-  J(cur_.j, foot_j) = knee + unit_or(foot - knee, -up) * body_.calf;
+  J(cur_.j, right ? Joint::kFootR : Joint::kFootL) = knee + unit_or(foot - knee, -up) * body_.calf;
   J(cur_.j, right ? Joint::kHipR : Joint::kHipL) =
       knee + unit_or(hip_prior(right) - knee, up) * body_.thigh;
-  return 1;
+}
+
+bool Tracker::refit_displaced_leg() {
+  // A leg whose usual fit hangs its hip far from the pelvis frame's (the
+  // knee found where it is not: a folded leg's foot touching the standing
+  // leg leaves one component below the crotch, and the calf set's axis
+  // runs along the raised thigh) is searched for over the legs' voxels:
+  // the one whose hip lies farther, past folded_leg_hip_shift.
+  double d2[2];
+  for (int side = 0; side < 2; ++side) {
+    const bool right = side == 1;
+    d2[side] = (J(cur_.j, right ? Joint::kHipR : Joint::kHipL) - hip_prior(right)).squaredNorm();
+  }
+  const bool right = d2[1] > d2[0];
+  const double shift = options_.folded_leg_hip_shift * body_.stature;
+  if (d2[right ? 1 : 0] <= shift * shift) return false;
+  // The other leg about straight (its foot at warm_init_leg_reach of the
+  // leg from its hip, as below the crotch): in a crouch both legs fold.
+  const Vec3 other[3] = {J(cur_.j, right ? Joint::kHipL : Joint::kHipR),
+                         J(cur_.j, right ? Joint::kKneeL : Joint::kKneeR),
+                         J(cur_.j, right ? Joint::kFootL : Joint::kFootR)};
+  const double reach = options_.warm_init_leg_reach * (body_.thigh + body_.calf);
+  if ((other[2] - other[0]).squaredNorm() < reach * reach) return false;
+  // All the legs' voxels, scored against this leg's bones and the other
+  // leg's as fitted: the folded foot's voxels may have gone to the other
+  // leg's sets.
+  fold_ids_.clear();
+  for (const auto& set : leg_sets_) fold_ids_.insert(fold_ids_.end(), set.begin(), set.end());
+  // Legs running out of the volume (walking in) are cut short, not folded:
+  // none within a voxel and a half of a side face.
+  const Vec3 vs = grid_.voxel_size();
+  const Vec3 lo = grid_.min + 1.5 * vs;
+  const Vec3 hi = grid_.max - 1.5 * vs;
+  for (std::uint32_t k : fold_ids_) {
+    const Point3f& q = pts_[k];
+    if (q.x() < lo.x() || q.x() > hi.x() || q.y() < lo.y() || q.y() > hi.y()) return false;
+  }
+  Vec3 knee, foot;
+  if (!fit_folded_leg(fold_ids_, right, knee, foot, other)) return false;
+  place_folded_leg(right, knee, foot);
+  return true;
 }
 
 bool Tracker::fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Vec3& knee,
-                             Vec3& foot) {
+                             Vec3& foot, const Vec3* other) {
   const double h = body_.stature;
   const Vec3 hip = hip_prior(right);
   const Point3f hipf = hip.cast<float>();
@@ -2339,24 +2392,40 @@ bool Tracker::fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Ve
     for (int k = 0; k <= n; ++k) in += inside(a + (b - a) * (from + (1 - from) * k / n)) ? 1 : 0;
     return static_cast<double>(in) / (n + 1);
   };
-  // Knees at L_thigh from the hip's prior, over kDirs directions spread
-  // evenly on the sphere, with the thigh inside the hull; feet among the
-  // component's voxels within 0.03 L_stat of L_calf from the knee (at most
-  // kCand, evenly strided), with the calf inside the hull. Each pair is
-  // scored by at most kScored of the component's voxels: the mean of their
-  // squared distances to the nearer bone, capped at (0.1 L_stat)^2.
+  // Knees at kRadius L_thigh from the hip's prior, over kDirs directions
+  // spread evenly on the sphere, with the thigh inside the hull; feet among
+  // the voxels at 0.85-1.1 L_calf from the knee (at most kCand, evenly
+  // strided), with the calf inside the hull. Each pair is scored by at most
+  // kScored of the voxels: the mean of their squared distances to the
+  // nearer bone, each capped (fold_cap_).
   constexpr int kDirs = 512;
   constexpr int kRadii = 3;
   constexpr std::array<double, kRadii> kRadius = {0.9, 1.05, 1.2};
   constexpr std::size_t kCand = 40;
   constexpr std::size_t kScored = 300;
+  // A knee bends by at most 145 degrees: the calf at least 35 degrees from
+  // the thigh (a foot among the thigh's own voxels would fold the calf
+  // back along it).
+  constexpr float kFoldCos = 0.82F;
   const auto calf_lo = static_cast<float>(0.85 * body_.calf);
   const auto calf_hi = static_cast<float>(1.1 * body_.calf);
   const auto cap2 = static_cast<float>(0.01 * h * h);
   fold_pts_.clear();
   const std::size_t stride = std::max<std::size_t>(1, (comp.size() + kScored - 1) / kScored);
-  for (std::size_t m = 0; m < comp.size(); m += stride) fold_pts_.push_back(pts_[set_c_[comp[m]]]);
+  for (std::size_t m = 0; m < comp.size(); m += stride) fold_pts_.push_back(pts_[comp[m]]);
   if (fold_pts_.empty()) return false;
+  // Each scored voxel's cap: (0.1 L_stat)^2, or less when the other leg's
+  // bones (hip, knee, foot) lie nearer it.
+  fold_cap_.assign(fold_pts_.size(), cap2);
+  if (other != nullptr) {
+    const Point3f o0 = other[0].cast<float>();
+    const Point3f o1 = other[1].cast<float>();
+    const Point3f o2 = other[2].cast<float>();
+    for (std::size_t i = 0; i < fold_pts_.size(); ++i) {
+      fold_cap_[i] = std::min({cap2, distance_to_segment_sq(fold_pts_[i], o0, o1),
+                               distance_to_segment_sq(fold_pts_[i], o1, o2)});
+    }
+  }
   float best = std::numeric_limits<float>::max();
   const double golden = std::numbers::pi * (3 - std::sqrt(5.0));
   for (int d = 0; d < kDirs * kRadii; ++d) {
@@ -2369,7 +2438,7 @@ bool Tracker::fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Ve
     const Point3f kf = k.cast<float>();
     fold_feet_.clear();
     for (std::uint32_t m : comp) {
-      const Point3f& q = pts_[set_c_[m]];
+      const Point3f& q = pts_[m];
       const float dq = (q - kf).norm();
       if (dq > calf_lo && dq < calf_hi) fold_feet_.push_back(q);
     }
@@ -2377,11 +2446,13 @@ bool Tracker::fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Ve
     const std::size_t take = std::min(nf, kCand);
     for (std::size_t c = 0; c < take; ++c) {
       const Point3f& f = fold_feet_[c * nf / take];
+      if ((hipf - kf).normalized().dot((f - kf).normalized()) > kFoldCos) continue;
       if (inside_share(k, f.cast<double>(), 0) < 0.7) continue;
       float sum = 0;
-      for (const Point3f& q : fold_pts_) {
-        sum +=
-            std::min({distance_to_segment_sq(q, hipf, kf), distance_to_segment_sq(q, kf, f), cap2});
+      for (std::size_t i = 0; i < fold_pts_.size(); ++i) {
+        const Point3f& q = fold_pts_[i];
+        sum += std::min(
+            {distance_to_segment_sq(q, hipf, kf), distance_to_segment_sq(q, kf, f), fold_cap_[i]});
         if (sum >= best) break;
       }
       if (sum < best) {

@@ -430,6 +430,12 @@ struct TrackerOptions {
   // to-line mapping loses a folded leg swung round (a rond de jambe, a
   // kick with the knee turned out).
   bool folded_leg_fit = true;
+  // ... and, no leg placed so, the leg whose usual fit puts its hip more
+  // than this / L_stat from the pelvis frame's hip (0 = off) takes the same
+  // search over all the legs' voxels, the other leg about straight: a
+  // folded leg's foot touching the standing leg leaves one component below
+  // the crotch, and the calf set's axis then runs along the raised thigh.
+  double folded_leg_hip_shift = 0.065;
 
   bool filter = false;  // One-Euro smoothing of the output joints (off for evaluation)
   OneEuroOptions one_euro{};
@@ -628,15 +634,20 @@ class Tracker {
   // (warm_init_folded_fit); otherwise knee[i] is unset.
   bool feet_from_leg_components(Eigen::Vector3d (&foot)[2], Eigen::Vector3d (&knee)[2],
                                 bool (&folded)[2]);
-  // The folded-leg search over a label_below component (positions in
-  // set_c_); false if no pair of segments fits within warm_init_folded_fit.
+  // The folded-leg search over voxels (positions in pts_); false if no pair
+  // of segments fits within warm_init_folded_fit. other: the other leg's
+  // hip, knee and foot, whose bones also explain the voxels they are nearer.
   bool fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Eigen::Vector3d& knee,
-                      Eigen::Vector3d& foot);
+                      Eigen::Vector3d& foot, const Eigen::Vector3d* other = nullptr);
   // Whether most of a label_below component's voxels (positions in set_c_)
   // lie nearer the right leg's segments seg[2..3] than the left's seg[0..1].
   bool votes_right(std::span<const std::uint32_t> comp, const Point3f (&seg)[4][2]) const;
   // folded_leg_fit on this frame's legs; the number of legs it placed.
   int refit_folded_legs();
+  // folded_leg_hip_shift on this frame's legs; whether it placed one.
+  bool refit_displaced_leg();
+  // A folded-leg search's knee and foot at the body's bone lengths.
+  void place_folded_leg(bool right, const Eigen::Vector3d& knee, const Eigen::Vector3d& foot);
   bool bones_plausible() const;
   // The body at stature from the measurements so far; last: the refine
   // frames' final call (the crotch's prior waits for it).
@@ -691,6 +702,8 @@ class Tracker {
   std::vector<Eigen::Vector3d> feet_local_;    // ankles, the same frame, for the leg length
   std::vector<double> foot_reaches_;           // feet on upright shanks over the refine frames
   std::vector<Point3f> fold_pts_, fold_feet_;  // fit_folded_leg's scratch
+  std::vector<float> fold_cap_;                // each scored voxel's cap on its cost
+  std::vector<std::uint32_t> fold_ids_;        // the voxels handed to fit_folded_leg
   Occupancy fold_occ_;                         // fit_folded_leg's hull when the input has none
   const Occupancy* hull_ = nullptr;            // this update's input hull (use_hull), or null
   double labelled_cut_ = -1;  // label_below's cut while set_c_ and hand_comps_ hold its labels

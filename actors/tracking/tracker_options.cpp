@@ -106,6 +106,7 @@ constexpr Named kFields[] = {
     {"warm_init_leg_reach", &TrackerOptions::warm_init_leg_reach},
     {"warm_init_folded_fit", &TrackerOptions::warm_init_folded_fit},
     {"folded_leg_fit", &TrackerOptions::folded_leg_fit},
+    {"folded_leg_hip_shift", &TrackerOptions::folded_leg_hip_shift},
     {"second_body_ratio", &TrackerOptions::second_body_ratio},
     {"head_axis_from_neck", &TrackerOptions::head_axis_from_neck},
     {"neck_slab_ratio", &TrackerOptions::neck_slab_ratio},

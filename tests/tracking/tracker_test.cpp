@@ -1408,6 +1408,70 @@ TEST(Tracker, TracksAFoldedLeg) {
                off_on, off_off);
 }
 
+TEST(Tracker, TracksAFoldedLegWhoseFootTouchesTheStandingLeg) {
+  // A passe with the toes against the standing leg: standing on the right
+  // leg (drawn in under the body), the left thigh raised and the calf
+  // tucked back until the foot touches the right thigh. The legs below the
+  // crotch are one component, so the folded-leg search on the components
+  // does not run; the usual fit takes the calf set's axis along the raised
+  // thigh and hangs the hip far from the pelvis frame's. With
+  // folded_leg_hip_shift the leg's own voxels take the search.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p = stepping_legs_apart(i);
+    if (i < 35) return p;
+    const double t = std::min(1.0, (i - 35) / 8.0);
+    p.hip_flexion = {1.2 * t, 0};
+    p.hip_abduction = {0.08 - 0.18 * t, 0.08 - 0.23 * t};
+    p.knee_flexion = {2.2 * t, 0};
+    return p;
+  };
+  struct Count {
+    int folded = 0, split = 0, off = 0;
+  };
+  const auto go = [&](double shift) {
+    TrackerOptions o = fixed_legs();
+    o.folded_leg_hip_shift = shift;
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 55, script, &truth);
+    Count c;
+    for (std::size_t i = 35; i < rs.size(); ++i) {
+      EXPECT_EQ(rs[i].state, TrackState::kTracking) << i << " " << rs[i].reason;
+      c.folded += rs[i].legs_folded;
+      if (i < 43) continue;
+      c.split += rs[i].legs_split ? 1 : 0;
+      // The hips' prior lies 7 cm off the puppet's hip (see TracksAFoldedLeg).
+      for (Joint k : {Joint::kKneeL, Joint::kFootL}) {
+        c.off += joint_error(rs[i], truth[i], idx(k)) > 0.12 ? 1 : 0;
+      }
+      if (rs[i].legs_folded > 0) {
+        const auto& j = rs[i].joints;
+        EXPECT_NEAR((j[idx(Joint::kKneeL)] - j[idx(Joint::kHipL)]).norm(), rs[i].body.thigh, 1e-6)
+            << i;
+        EXPECT_NEAR((j[idx(Joint::kFootL)] - j[idx(Joint::kKneeL)]).norm(), rs[i].body.calf, 1e-6)
+            << i;
+      }
+    }
+    return c;
+  };
+  const Count on = go(TrackerOptions{}.folded_leg_hip_shift);
+  const Count off = go(0);
+  // One component below the crotch on every held frame, so only the
+  // displaced hip starts the search.
+  EXPECT_EQ(on.split, 0);
+  EXPECT_EQ(off.split, 0);
+  EXPECT_EQ(off.folded, 0);
+  EXPECT_GE(on.folded, 1);
+  // Without it the usual fit loses the folded leg for good (knee 0.5 m off).
+  EXPECT_GE(off.off, 18);
+  EXPECT_LE(on.off, 6);
+  std::fprintf(stderr,
+               "foot against the standing leg, held: %d of 24 knee and foot estimates off by > 12 "
+               "cm with folded_leg_hip_shift, %d without\n",
+               on.off, off.off);
+}
+
 TEST(Tracker, SplitsTheLegsByTheirSegmentsWhenAnArmHidesTheUpperThighs) {
   // Running strides with the arms hanging against the thighs: each arm's
   // component (V_arm, within L/2 of B) takes the upper thigh it touches, so
