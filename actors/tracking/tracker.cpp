@@ -196,6 +196,7 @@ void TrackerOptions::check() const {
   require(join_distance > 0, "join_distance", "must be > 0 m");
   require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
   require(leg_stray_radius >= 0, "leg_stray_radius", "must be >= 0 m (0 = off)");
+  require(hand_prediction >= 0 && hand_prediction <= 1, "hand_prediction", "must be in [0, 1]");
   require(leg_prediction >= 0 && leg_prediction <= 1, "leg_prediction",
           "must be in [0, 1] (of the last frame's motion)");
   require(min_voxels >= 1, "min_voxels", "must be >= 1 voxel");
@@ -1336,8 +1337,18 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
     if (init) {
       zero_right = (h0 - cur_.b).dot(cur_.l2r) > (h1 - cur_.b).dot(cur_.l2r);
     } else {
-      const double keep = (h0 - phr).norm() + (h1 - phl).norm();
-      const double swap = (h0 - phl).norm() + (h1 - phr).norm();
+      // The previous hands moved on by hand_prediction of their last
+      // motion (hands passing each other move 10 cm a frame).
+      Vec3 qhl = phl;
+      Vec3 qhr = phr;
+      if (have_prev2_ && options_.hand_prediction > 0 &&
+          prev_.carried[static_cast<std::size_t>(idx(Joint::kHandL))] == 0 &&
+          prev_.carried[static_cast<std::size_t>(idx(Joint::kHandR))] == 0) {
+        qhl += options_.hand_prediction * (phl - J(prev2_j_, Joint::kHandL));
+        qhr += options_.hand_prediction * (phr - J(prev2_j_, Joint::kHandR));
+      }
+      const double keep = (h0 - qhr).norm() + (h1 - qhl).norm();
+      const double swap = (h0 - qhl).norm() + (h1 - qhr).norm();
       zero_right = keep < swap;
       if (collide && std::abs(keep - swap) < options_.collide_continuity_margin) {
         // Section 4.3: sides from the constant forearm length, where the

@@ -337,7 +337,11 @@ struct TrackerOptions {
   // hand 0.15-0.2 L on the other's side, daz/05_14; the elbow circles' side
   // check and the reach test above catch the lost assignments this guarded).
   double cross_ratio = 0;
-  double join_distance = 0.12;    // m: both previous hands this close to one blob = joined hands
+  double join_distance = 0.12;  // m: both previous hands this close to one blob = joined hands
+  // Two hands' sides by continuity compare them with the previous hands
+  // moved on by this fraction of their last frame's motion (0 = the
+  // previous hands).
+  double hand_prediction = 0.5;
   double leg_max_distance = 0.3;  // m: voxels farther from every leg segment are not legs
   // The previous leg segments are moved on by this fraction of their last
   // frame's motion before the point-to-line mapping (a swinging leg moves

@@ -125,6 +125,7 @@ constexpr Named kFields[] = {
     {"join_distance", &TrackerOptions::join_distance},
     {"leg_max_distance", &TrackerOptions::leg_max_distance},
     {"leg_stray_radius", &TrackerOptions::leg_stray_radius},
+    {"hand_prediction", &TrackerOptions::hand_prediction},
     {"leg_prediction", &TrackerOptions::leg_prediction},
     {"legs_split_vote", &TrackerOptions::legs_split_vote},
     {"foot_plant_frames", &TrackerOptions::foot_plant_frames},

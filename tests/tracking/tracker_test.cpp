@@ -322,6 +322,50 @@ TEST(Tracker, KeepsArmsCrossedBeforeTheChestOnTheirSides) {
   EXPECT_GT(swapped, 5);
 }
 
+TEST(Tracker, KeepsFastCrossingHandsOnTheirSides) {
+  // Arms crossing before the chest in 3 frames, the left hand passing
+  // above the right (the hands about 20 cm a frame; daz/05_14's move 10 cm a
+  // frame on frames 104-107): on the frame they pass, each lies nearer the
+  // other's previous position. Compared with the previous hands moved on
+  // by half their last motion (hand_prediction), they keep their sides.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    if (i < 35) return p;  // standing while the body is measured
+    const double a = std::min(1.0, (i - 35) / 6.0);
+    const double t = std::clamp((i - 41) / 3.0, 0.0, 1.0);
+    p.arm_flexion = {1.2 * a + 0.35 * a, 1.2 * a};
+    p.arm_abduction = {0.2 - 0.1 * a - 1.1 * t, 0.2 - 0.1 * a - 1.1 * t};
+    p.elbow_flexion = {0.15, 0.15};
+    return p;
+  };
+  const auto go = [&](double prediction) {
+    TrackerOptions o;
+    o.hand_prediction = prediction;
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 55, script, &truth);
+    int off = 0;
+    for (std::size_t i = 35; i < rs.size(); ++i) {
+      EXPECT_EQ(rs[i].state, TrackState::kTracking) << i << " " << rs[i].reason;
+      for (Joint k : {Joint::kHandL, Joint::kHandR}) {
+        off += joint_error(rs[i], truth[i], idx(k)) > 0.1 ? 1 : 0;
+      }
+    }
+    return off;
+  };
+  const int with = go(TrackerOptions{}.hand_prediction);
+  const int without = go(0);
+  // Without it both hands swap on the frame they pass (22 cm off each);
+  // the reach test swaps them back on the next.
+  EXPECT_EQ(with, 0);
+  EXPECT_GE(without, 2);
+  std::fprintf(stderr,
+               "fast crossing hands: %d of 40 hand estimates off by > 10 cm with "
+               "hand_prediction, %d without\n",
+               with, without);
+}
+
 TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker(puppet_shoulders(fixed_legs()));
