@@ -1338,14 +1338,18 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       zero_right = (h0 - cur_.b).dot(cur_.l2r) > (h1 - cur_.b).dot(cur_.l2r);
     } else {
       // The previous hands moved on by hand_prediction of their last
-      // motion (hands passing each other move 10 cm a frame).
+      // motion (hands passing each other move 10 cm a frame); not from
+      // joined hands (one blob, both hands at its centre), whose motion
+      // from two hands is their meeting, nor from a carried hand.
       Vec3 qhl = phl;
       Vec3 qhr = phr;
-      if (have_prev2_ && options_.hand_prediction > 0 &&
+      const Vec3 p2l = J(prev2_j_, Joint::kHandL);
+      const Vec3 p2r = J(prev2_j_, Joint::kHandR);
+      if (have_prev2_ && options_.hand_prediction > 0 && phl != phr && p2l != p2r &&
           prev_.carried[static_cast<std::size_t>(idx(Joint::kHandL))] == 0 &&
           prev_.carried[static_cast<std::size_t>(idx(Joint::kHandR))] == 0) {
-        qhl += options_.hand_prediction * (phl - J(prev2_j_, Joint::kHandL));
-        qhr += options_.hand_prediction * (phr - J(prev2_j_, Joint::kHandR));
+        qhl += options_.hand_prediction * (phl - p2l);
+        qhr += options_.hand_prediction * (phr - p2r);
       }
       const double keep = (h0 - qhr).norm() + (h1 - qhl).norm();
       const double swap = (h0 - qhl).norm() + (h1 - qhr).norm();
@@ -2218,14 +2222,8 @@ bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2], Eigen::Vector
   if (std::abs(lat[0] - lat[1]) < 0.04) return false;
   const Vec3 p = cur_.p;
   // A leg running out of the volume (a walk-in's trailing leg) has no far
-  // end to take: within a voxel and a half of a side face, none.
-  const Vec3 vs = grid_.voxel_size();
-  const Vec3 lo = grid_.min + 1.5 * vs;
-  const Vec3 hi = grid_.max - 1.5 * vs;
-  for (std::uint32_t m : set_c_) {
-    const Point3f& q = pts_[m];
-    if (q.x() < lo.x() || q.x() > hi.x() || q.y() < lo.y() || q.y() > hi.y()) return false;
-  }
+  // end to take.
+  if (at_side_face(set_c_)) return false;
   // The far end from the pelvis cap: the voxel farthest from it.
   double far[2] = {0, 0};
   for (int i = 0; i < 2; ++i) {
@@ -2267,6 +2265,16 @@ bool Tracker::feet_from_leg_components(Eigen::Vector3d (&foot)[2], Eigen::Vector
     foot[slot] = s / std::max(n, 1);
   }
   return true;
+}
+
+bool Tracker::at_side_face(std::span<const std::uint32_t> ids) const {
+  const Vec3 vs = grid_.voxel_size();
+  const Vec3 lo = grid_.min + 1.5 * vs;
+  const Vec3 hi = grid_.max - 1.5 * vs;
+  return std::any_of(ids.begin(), ids.end(), [&](std::uint32_t k) {
+    const Point3f& q = pts_[k];
+    return q.x() < lo.x() || q.x() > hi.x() || q.y() < lo.y() || q.y() > hi.y();
+  });
 }
 
 bool Tracker::votes_right(std::span<const std::uint32_t> comp, const Point3f (&seg)[4][2]) const {
@@ -2359,15 +2367,8 @@ bool Tracker::refit_displaced_leg() {
   // leg's sets.
   fold_ids_.clear();
   for (const auto& set : leg_sets_) fold_ids_.insert(fold_ids_.end(), set.begin(), set.end());
-  // Legs running out of the volume (walking in) are cut short, not folded:
-  // none within a voxel and a half of a side face.
-  const Vec3 vs = grid_.voxel_size();
-  const Vec3 lo = grid_.min + 1.5 * vs;
-  const Vec3 hi = grid_.max - 1.5 * vs;
-  for (std::uint32_t k : fold_ids_) {
-    const Point3f& q = pts_[k];
-    if (q.x() < lo.x() || q.x() > hi.x() || q.y() < lo.y() || q.y() > hi.y()) return false;
-  }
+  // Legs running out of the volume (walking in) are cut short, not folded.
+  if (at_side_face(fold_ids_)) return false;
   Vec3 knee, foot;
   if (!fit_folded_leg(fold_ids_, right, knee, foot, other)) return false;
   place_folded_leg(right, knee, foot);

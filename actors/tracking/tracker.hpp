@@ -643,6 +643,9 @@ class Tracker {
   // hip, knee and foot, whose bones also explain the voxels they are nearer.
   bool fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Eigen::Vector3d& knee,
                       Eigen::Vector3d& foot, const Eigen::Vector3d* other = nullptr);
+  // Whether any of the voxels (positions in pts_) lies within a voxel and
+  // a half of one of the volume's side faces (x or y).
+  bool at_side_face(std::span<const std::uint32_t> ids) const;
   // Whether most of a label_below component's voxels (positions in set_c_)
   // lie nearer the right leg's segments seg[2..3] than the left's seg[0..1].
   bool votes_right(std::span<const std::uint32_t> comp, const Point3f (&seg)[4][2]) const;

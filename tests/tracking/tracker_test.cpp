@@ -366,6 +366,35 @@ TEST(Tracker, KeepsFastCrossingHandsOnTheirSides) {
                with, without);
 }
 
+TEST(Tracker, KeepsClappingHandsOnTheirSides) {
+  // Fast claps: the hands meet (one blob, joined) on every third frame and
+  // part again to their own sides. The joined hands' motion from two hands
+  // is their meeting, which hand_prediction does not move on (it would
+  // cross them; on this puppet the reach test would swap them back).
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    if (i < 35) return p;  // standing while the body is measured
+    const double a = std::min(1.0, (i - 35) / 6.0);
+    const int phase = i >= 41 ? (i - 41) % 3 : 0;
+    const double in = phase == 0 ? -0.05 : phase == 1 ? -0.3 : -0.42;
+    p.arm_flexion = {1.1 * a, 1.1 * a};
+    p.arm_abduction = {0.2 + (in - 0.2) * a, 0.2 + (in - 0.2) * a};
+    p.elbow_flexion = {0.2, 0.2};
+    return p;
+  };
+  Tracker tracker(puppet_shoulders());
+  std::vector<BodyPose> truth;
+  const auto rs = run(tracker, g, 60, script, &truth);
+  int joined = 0;
+  for (std::size_t i = 35; i < rs.size(); ++i) {
+    ASSERT_EQ(rs[i].state, TrackState::kTracking) << i << " " << rs[i].reason;
+    joined += rs[i].hands == HandsCase::kJoined ? 1 : 0;
+    EXPECT_TRUE(sides_kept(rs[i], truth[i])) << i << " " << describe(rs[i], truth[i]);
+  }
+  EXPECT_GE(joined, 4);
+}
+
 TEST(Tracker, FollowsArmsRaisingForwardAboveTheHead) {
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker(puppet_shoulders(fixed_legs()));
