@@ -2456,9 +2456,10 @@ bool Tracker::fit_folded_leg(std::span<const std::uint32_t> comp, bool right, Ve
     }
     const std::size_t nf = fold_feet_.size();
     const std::size_t take = std::min(nf, kCand);
+    const Point3f to_hip = (hipf - kf).normalized();
     for (std::size_t c = 0; c < take; ++c) {
       const Point3f& f = fold_feet_[c * nf / take];
-      if ((hipf - kf).normalized().dot((f - kf).normalized()) > kFoldCos) continue;
+      if (to_hip.dot((f - kf).normalized()) > kFoldCos) continue;
       if (inside_share(k, f.cast<double>(), 0) < 0.7) continue;
       float sum = 0;
       for (std::size_t i = 0; i < fold_pts_.size(); ++i) {

@@ -1424,6 +1424,14 @@ TEST(Tracker, InitialisesAKnownBodyStandingOnOneLeg) {
   }
 }
 
+// The left leg's thigh and calf at the body's lengths (a leg the
+// folded-leg search placed keeps them).
+void expect_left_leg_lengths(const PoseResult& r, std::size_t frame) {
+  const auto& j = r.joints;
+  EXPECT_NEAR((j[idx(Joint::kKneeL)] - j[idx(Joint::kHipL)]).norm(), r.body.thigh, 1e-6) << frame;
+  EXPECT_NEAR((j[idx(Joint::kFootL)] - j[idx(Joint::kKneeL)]).norm(), r.body.calf, 1e-6) << frame;
+}
+
 TEST(Tracker, TracksAFoldedLeg) {
   // Standing on the right leg, the left one raised and folded (the thigh
   // level, the calf tucked under it: a passe) over 8 frames, then held. The
@@ -1454,14 +1462,8 @@ TEST(Tracker, TracksAFoldedLeg) {
       }
       EXPECT_EQ(rs[i].state, TrackState::kTracking) << i << " " << rs[i].reason;
       folded += rs[i].legs_folded;
-      if (rs[i].legs_folded > 0) {
-        // Bone lengths kept: the thigh and calf at the body's lengths.
-        const auto& j = rs[i].joints;
-        EXPECT_NEAR((j[idx(Joint::kKneeL)] - j[idx(Joint::kHipL)]).norm(), rs[i].body.thigh, 1e-6)
-            << i;
-        EXPECT_NEAR((j[idx(Joint::kFootL)] - j[idx(Joint::kKneeL)]).norm(), rs[i].body.calf, 1e-6)
-            << i;
-      }
+      // Bone lengths kept: the thigh and calf at the body's lengths.
+      if (rs[i].legs_folded > 0) expect_left_leg_lengths(rs[i], i);
       if (i < 43) continue;
       // The knee at L_thigh from the hips' prior, which lies 7-8 cm off
       // the puppet's hip here: within 12 cm.
@@ -1488,7 +1490,7 @@ TEST(Tracker, TracksAFoldedLegWhoseFootTouchesTheStandingLeg) {
   // crotch are one component, so the folded-leg search on the components
   // does not run; the usual fit takes the calf set's axis along the raised
   // thigh and hangs the hip far from the pelvis frame's. With
-  // folded_leg_hip_shift the leg's own voxels take the search.
+  // folded_leg_hip_shift the leg takes the search over all the legs' voxels.
   const GridSpec g = GridSpec::default_volume(128);
   const auto script = [](int i) {
     PuppetParams p = stepping_legs_apart(i);
@@ -1518,13 +1520,7 @@ TEST(Tracker, TracksAFoldedLegWhoseFootTouchesTheStandingLeg) {
       for (Joint k : {Joint::kKneeL, Joint::kFootL}) {
         c.off += joint_error(rs[i], truth[i], idx(k)) > 0.12 ? 1 : 0;
       }
-      if (rs[i].legs_folded > 0) {
-        const auto& j = rs[i].joints;
-        EXPECT_NEAR((j[idx(Joint::kKneeL)] - j[idx(Joint::kHipL)]).norm(), rs[i].body.thigh, 1e-6)
-            << i;
-        EXPECT_NEAR((j[idx(Joint::kFootL)] - j[idx(Joint::kKneeL)]).norm(), rs[i].body.calf, 1e-6)
-            << i;
-      }
+      if (rs[i].legs_folded > 0) expect_left_leg_lengths(rs[i], i);
     }
     return c;
   };
