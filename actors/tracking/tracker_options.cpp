@@ -159,10 +159,16 @@ void set_tracker_option(TrackerOptions& options, std::string_view assignment) {
                             assignment, fmt::join(tracker_option_names(), ", ")));
   }
   const std::string_view text = assignment.substr(eq + 1);
+  const bool is_bool = std::holds_alternative<bool TrackerOptions::*>(f->field);
   double v = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc{} || end != text.data() + text.size() || !std::isfinite(v)) {
-    throw Error(fmt::format("tracker option '{}': value '{}' is not a number", name, text));
+  if (is_bool && (text == "true" || text == "false")) {
+    v = text == "true" ? 1 : 0;
+  } else {
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc{} || end != text.data() + text.size() || !std::isfinite(v)) {
+      throw Error(fmt::format("tracker option '{}': value '{}' is not {}", name, text,
+                              is_bool ? "0, 1, true or false" : "a number"));
+    }
   }
   std::visit(
       [&](auto member) {
@@ -171,7 +177,8 @@ void set_tracker_option(TrackerOptions& options, std::string_view assignment) {
           options.*member = v;
         } else if constexpr (std::is_same_v<T, bool>) {
           if (v != 0 && v != 1) {
-            throw Error(fmt::format("tracker option '{}': expected 0 or 1, got {}", name, text));
+            throw Error(fmt::format("tracker option '{}': expected 0, 1, true or false, got {}",
+                                    name, text));
           }
           options.*member = v != 0;
         } else {

@@ -1660,9 +1660,13 @@ TEST(TrackerOptions, SetByName) {
   EXPECT_EQ(o.elbow_candidates, 12);
   set_tracker_option(o, "measure_shoulders=0");
   EXPECT_FALSE(o.measure_shoulders);
-  for (const char* bad :
-       {"pelvis_ratio", "no_such_option=1", "pelvis_ratio=abc", "pelvis_ratio=0.3x",
-        "elbow_candidates=1.5", "measure_shoulders=2", "pelvis_ratio=inf", "=1"}) {
+  set_tracker_option(o, "measure_shoulders=true");
+  EXPECT_TRUE(o.measure_shoulders);
+  set_tracker_option(o, "measure_shoulders=false");
+  EXPECT_FALSE(o.measure_shoulders);
+  for (const char* bad : {"pelvis_ratio", "no_such_option=1", "pelvis_ratio=abc",
+                          "pelvis_ratio=0.3x", "elbow_candidates=1.5", "measure_shoulders=2",
+                          "measure_shoulders=yes", "pelvis_ratio=true", "pelvis_ratio=inf", "=1"}) {
     try {
       set_tracker_option(o, bad);
       FAIL() << bad << ": no error";
