@@ -203,6 +203,11 @@ void TrackerOptions::check() const {
   require(max_edge_area >= 0, "max_edge_area", "must be >= 0 m^2");
   require(max_face_jump > 0, "max_face_jump", "must be > 0 m");
   require(bone_tolerance > 0, "bone_tolerance", "must be > 0 (fraction)");
+  require(reinit_height_ratio >= 0 && reinit_height_ratio <= 1, "reinit_height_ratio",
+          "must be in [0, 1] (of the measured body's height; 0 = off)");
+  require(reinit_wait_frames >= 0, "reinit_wait_frames", "must be >= 0 (frames)");
+  require(init_face_margin >= 0 && init_face_margin < 0.5, "init_face_margin",
+          "must be in [0, 0.5) (of L_stat; 0 = the top-most skin component)");
   require(min_stature > 0 && max_stature > min_stature, "min_stature/max_stature",
           "must satisfy 0 < min_stature < max_stature (m)");
   require(max_carry_frames >= 0, "max_carry_frames", "must be >= 0 frames");
@@ -221,6 +226,7 @@ void Tracker::reset() {
   frames_since_init_ = 0;
   have_measured_body_ = false;
   known_body_ = false;
+  reinit_waited_ = 0;
   filter_.reset();
   face_ = {};
 }
@@ -562,6 +568,7 @@ bool Tracker::load(const TrackerInput& in, PoseResult& out) {
 
   if (static_cast<int>(ids_.size()) < options_.min_voxels) {
     out.reason = "too few voxels (nobody in the volume)";
+    reinit_waited_ = options_.reinit_wait_frames;  // whoever comes in next may be shorter
     return false;
   }
   // Voxels on the box's side or top faces: the person is cut by the volume.
@@ -735,12 +742,28 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   if (init) {
     // Section 5: the face is the top-most skin component.
     float best_top = -std::numeric_limits<float>::max();
+    face_tops_.clear();
     for (std::size_t c = 0; c < comps_.count(); ++c) {
       float top = -std::numeric_limits<float>::max();
       for (std::uint32_t m : comps_.component(c)) top = std::max(top, skin_pts_[m].z());
+      face_tops_.push_back(top);
       if (top > best_top) {
         best_top = top;
         face = static_cast<int>(c);
+      }
+    }
+    // A hand raised to the head's height is as high: of the components
+    // whose top lies within init_face_margin of the highest, the largest
+    // (a face and its neck show more skin than a hand).
+    if (options_.init_face_margin > 0) {
+      const auto margin = static_cast<float>(options_.init_face_margin * body_.stature);
+      std::size_t best_size = 0;
+      for (std::size_t c = 0; c < comps_.count(); ++c) {
+        if (face_tops_[c] < best_top - margin) continue;
+        if (comps_.size(c) > best_size) {
+          best_size = comps_.size(c);
+          face = static_cast<int>(c);
+        }
       }
     }
   } else {
@@ -2602,8 +2625,18 @@ PoseResult Tracker::update(const TrackerInput& in) {
   if (ok && !have_track_) {
     warm_init_ = (options_.warm_reinit || known_body_) && have_measured_body_ &&
                  std::abs(stature_now_ - measured_body_.stature) < 0.05 * measured_body_.stature;
+    // After a loss (not before this tracker's first track: a body given
+    // beforehand may be someone else's).
+    const bool crouching = ever_tracked_ && have_measured_body_ &&
+                           options_.reinit_height_ratio > 0 &&
+                           stature_now_ < options_.reinit_height_ratio * measured_body_.stature &&
+                           reinit_waited_ < options_.reinit_wait_frames;
+    reinit_waited_ = std::min(reinit_waited_ + 1, options_.reinit_wait_frames);
     if (stature_now_ < options_.min_stature || stature_now_ > options_.max_stature) {
       out.reason = "height out of range for the initialisation pose";
+      ok = false;
+    } else if (crouching && !warm_init_) {
+      out.reason = "shorter than the measured body (crouching?): waiting for it to stand";
       ok = false;
     } else if (warm_init_) {
       body_ = measured_body_;
@@ -2655,6 +2688,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
     }
   }
   if (ok) {
+    reinit_waited_ = 0;
     // A frame tracked after a tracked frame gives the legs' last motion.
     have_prev2_ = have_track_;
     prev2_j_ = prev_.j;

@@ -222,6 +222,11 @@ struct TrackerOptions {
   // voxels (fraction of its volume; hull input only), which tells the face
   // from a hand raised above the head.
   double min_head_fill = 0.5;
+  // At initialisation, the face among the skin components whose top lies
+  // within this of the highest (/ L_stat): the largest (a hand raised
+  // beside the head is as high as the face, and shows less skin than a
+  // face and its neck). 0 = the top-most (paper).
+  double init_face_margin = 0.05;
 
   // Iterative fits.
   // D_b2f from the normal of the face shell (least-inertia axis of the face
@@ -409,6 +414,15 @@ struct TrackerOptions {
   // would refuse for as long as the hands stay near each other (a dance
   // hold).
   bool warm_reinit = true;
+  // ... and after a loss, a person shorter than reinit_height_ratio of that
+  // body's height is taken to be that person crouching, not a shorter one:
+  // no cold initialisation (which would measure a new, short body and keep
+  // it when they stand up) until they stand, the volume has been empty (a
+  // new person may come in), or reinit_wait_frames frames have passed since
+  // the loss. Not before the first track (a body given beforehand may be
+  // someone else's). 0 = off.
+  double reinit_height_ratio = 0.95;
+  int reinit_wait_frames = 90;
   // ... and, at such an initialisation (the body known: measured before,
   // or given), with one foot off the floor (a leg raised, a hop) the feet
   // from the legs' two components below the measured crotch, either side
@@ -681,8 +695,10 @@ class Tracker {
   Anthropometry body_{};
   Anthropometry measured_body_{};  // body_ at the end of the last complete refine period
   bool have_measured_body_ = false;
-  bool warm_init_ = false;   // this initialisation keeps measured_body_ (warm_reinit)
-  bool known_body_ = false;  // measured_body_ came from set_known_body()
+  bool warm_init_ = false;        // this initialisation keeps measured_body_ (warm_reinit)
+  std::vector<float> face_tops_;  // each skin component's top (init)
+  int reinit_waited_ = 0;         // frames without a track since the last one (reinit_height_ratio)
+  bool known_body_ = false;       // measured_body_ came from set_known_body()
   bool have_track_ = false;
   bool ever_tracked_ = false;
   int frames_since_init_ = 0;

@@ -143,6 +143,9 @@ constexpr Named kFields[] = {
     {"max_carry_frames", &TrackerOptions::max_carry_frames},
     {"carry_hands_with_torso", &TrackerOptions::carry_hands_with_torso},
     {"refine_frames", &TrackerOptions::refine_frames},
+    {"init_face_margin", &TrackerOptions::init_face_margin},
+    {"reinit_height_ratio", &TrackerOptions::reinit_height_ratio},
+    {"reinit_wait_frames", &TrackerOptions::reinit_wait_frames},
 };
 
 }  // namespace

@@ -1360,6 +1360,98 @@ TEST(Tracker, PlacesThePelvisFromTheCrotchPriorWhenNoGapIsSeen) {
   EXPECT_EQ(run(seen, g, 35, stepping_legs_apart).back().body.crotch_drop, measured);
 }
 
+TEST(Tracker, WaitsForAKnownBodyCrouchingToStandUp) {
+  // A body measured standing (1.75 m), lost on a frame without skin, then
+  // seen 1.5 m tall for 15 frames (crouching, as far as the hull's height
+  // tells), then standing again. A cold initialisation on the short frames
+  // would measure a new, short body and keep it; with reinit_height_ratio
+  // the tracker waits, and takes the measured body again once it stands.
+  const GridSpec g = GridSpec::default_volume(64);
+  const auto go = [&](const TrackerOptions& o, bool empty_room) {
+    Tracker tracker(o);
+    Frame f;
+    std::vector<PoseResult> rs;
+    for (int i = 0; i < 60; ++i) {
+      PuppetParams p;
+      VoxeliseOptions vox;
+      if (i == 35) vox = {false, false, false};  // no skin: the track is lost
+      // Frames 36-51 short; with empty_room, frame 36 empty.
+      if (i >= 36 && i < 52) p.height = 1.5;
+      if (empty_room && i == 36) {
+        f.sets.hull.clear();
+        f.sets.surface.clear();
+        f.sets.skin.clear();
+      } else {
+        voxelise_body(puppet_pose(p), g, f.sets, vox);
+      }
+      rs.push_back(tracker.update(f.input(g, i)));
+    }
+    return rs;
+  };
+  const TrackerOptions d;
+  const auto rs = go(d, false);
+  for (int i = 0; i < 35; ++i) ASSERT_EQ(rs[i].state, TrackState::kTracking) << i;
+  ASSERT_NE(rs[35].state, TrackState::kTracking);
+  const double measured = rs[34].body.stature;
+  for (int i = 36; i < 52; ++i) {
+    EXPECT_EQ(rs[i].state, TrackState::kLost) << i;
+    EXPECT_NE(std::string(rs[i].reason).find("crouching"), std::string::npos) << rs[i].reason;
+  }
+  EXPECT_EQ(rs[52].state, TrackState::kTracking) << rs[52].reason;
+  EXPECT_TRUE(rs[52].warm_init);
+  EXPECT_EQ(rs.back().body.stature, measured);
+  // Off: the short frames start a new, short body, kept when it stands.
+  TrackerOptions off;
+  off.reinit_height_ratio = 0;
+  const auto ro = go(off, false);
+  EXPECT_EQ(ro[36].state, TrackState::kTracking) << ro[36].reason;
+  EXPECT_LT(ro.back().body.stature, 0.9 * measured);
+  // An empty room between: whoever comes in may be shorter.
+  const auto re = go(d, true);
+  EXPECT_EQ(re[37].state, TrackState::kTracking) << re[37].reason;
+  EXPECT_LT(re[37].body.stature, 0.9 * measured);
+  // Nor does it wait for ever: reinit_wait_frames after the loss.
+  TrackerOptions brief;
+  brief.reinit_wait_frames = 5;
+  const auto rb = go(brief, false);
+  int first = -1;
+  for (int i = 36; i < 52 && first < 0; ++i) first = rb[i].state == TrackState::kTracking ? i : -1;
+  EXPECT_GT(first, 36);
+  EXPECT_LE(first, 41);
+}
+
+TEST(Tracker, InitialisesOnTheFaceBesideAHandRaisedAsHigh) {
+  // The right hand raised beside the head, its centre 2 cm above the top of
+  // the head: the paper's top-most skin component is the hand, whose head
+  // sphere the hull does not fill, so the paper's initialisation waits for
+  // as long as the hand stays up. The face is the largest of the components
+  // whose top lies within init_face_margin of the highest.
+  const GridSpec g = GridSpec::default_volume(128);
+  PuppetParams p;
+  p.arm_abduction = {0.2, 2.2};
+  p.elbow_flexion = {0.3, 0.6};
+  const BodyPose pose = puppet_pose(p);
+  Frame f;
+  voxelise_body(pose, g, f.sets);
+  const Eigen::Vector3d& hand = pose.joints[idx(Joint::kHandR)];
+  const Eigen::Vector3d& head = pose.joints[idx(Joint::kHeadTop)];
+  ASSERT_GT(hand.z(), head.z());
+  ASSERT_LT(hand.z(), head.z() + 0.05);
+  Tracker tracker;
+  const PoseResult r = tracker.update(f.input(g, 0));
+  ASSERT_EQ(r.state, TrackState::kTracking) << describe(r, pose);
+  for (int k = 0; k < kNumJoints; ++k) {
+    EXPECT_LT(joint_error(r, pose, k), 0.06)
+        << kJointNames[static_cast<std::size_t>(k)] << " " << describe(r, pose);
+  }
+  TrackerOptions paper;
+  paper.init_face_margin = 0;
+  Tracker top_most(paper);
+  const PoseResult rp = top_most.update(f.input(g, 0));
+  EXPECT_NE(rp.state, TrackState::kTracking);
+  EXPECT_NE(std::string(rp.reason).find("not a head"), std::string::npos) << rp.reason;
+}
+
 TEST(Tracker, InitialisesAKnownBodyStandingOnOneLeg) {
   // A known body (measured before: the body pass, or a track lost and
   // resumed) standing on one leg, the other raised straight forward: one
