@@ -81,6 +81,40 @@ bool has_rest_frame(const BvhClip& clip) {
   return jump > 5.0;  // degrees in 1/120 s: no real motion does that on every joint at rest
 }
 
+// The largest change of any rotation channel from row r to row r + 1,
+// degrees, wrapped to [0, 180] (Euler angles jump by 360 across +-180).
+double row_step(const BvhClip& clip, int r) {
+  const double* f0 = clip.row(r);
+  const double* f1 = clip.row(r + 1);
+  double step = 0;
+  for (const BvhJoint& j : clip.joints)
+    for (std::size_t c = 0; c < j.channels.size(); ++c)
+      if (j.channels[c] >= Channel::kXrotation) {
+        const auto k = static_cast<std::size_t>(j.first_channel) + c;
+        const double d = std::fmod(std::abs(f1[k] - f0[k]), 360.0);
+        step = std::max(step, std::min(d, 360.0 - d));
+      }
+  return step;
+}
+
+// Rows a converter put before the motion: the rest frame (has_rest_frame),
+// then the rows it blends out of it over (the Daz and Biovision conversions
+// turn joints by 20-80 degrees a row at 120 Hz for 3-4 rows, then the
+// motion goes on at a few): from there, each row whose step to the next is
+// faster than kLeadInDegPerSecond, for at most kLeadInMaxSeconds. A real
+// performer's joints do not turn that fast, so a clip starting in motion
+// keeps its first row.
+constexpr double kLeadInDegPerSecond = 1200;
+constexpr double kLeadInMaxSeconds = 0.25;
+
+int lead_in_rows(const BvhClip& clip, double source_fps, bool rest_frame) {
+  int r = rest_frame ? 1 : 0;
+  const double limit = kLeadInDegPerSecond / source_fps;
+  const int cap = std::min(clip.frames - 1, static_cast<int>(kLeadInMaxSeconds * source_fps));
+  while (r < cap && row_step(clip, r) > limit) ++r;
+  return r;
+}
+
 void interpolate(const BvhLocalPose& a, const BvhLocalPose& b, double w, BvhLocalPose& out) {
   const std::size_t n = a.rotation.size();
   out.rotation.resize(n);
@@ -301,7 +335,7 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
   if (std::abs(source_fps - std::round(source_fps)) < 1e-4 * source_fps && source_fps >= 0.5)
     source_fps = std::round(source_fps);
   const bool drop_rest = opts.skip_rest_frame && has_rest_frame(clip);
-  const int first_row = drop_rest ? 1 : 0;
+  const int first_row = opts.skip_rest_frame ? lead_in_rows(clip, source_fps, drop_rest) : 0;
   const int last_row = clip.frames - 1;
   const double clip_len_s = (last_row - first_row) / source_fps;
   const double first_u = first_row + opts.start_s * source_fps;
@@ -425,6 +459,7 @@ MotionClip motion_from_bvh(const BvhClip& clip, const MotionOptions& opts) {
         {"foot_r", "ankle_r"}}},
       {"head_forward", "head joint's rest-pose +z axis, rotated with the head"},
       {"rest_frame_dropped", drop_rest},
+      {"lead_in_rows_dropped", first_row},
       {"resample",
        {{"method",
          "slerp of every joint's local rotation, linear translation, between the two "

@@ -24,7 +24,10 @@ struct MotionOptions {
   double scale = 0;           // metres per BVH unit; 0 = per dialect (CMU: 0.056444) or detected
   double height_m = 0;    // metres: rescale the performer to this standing height; 0 = as captured
   double warmup_s = 1.0;  // seconds of procedural warm-up pose before the clip
-  bool skip_rest_frame = true;  // drop a converter's synthetic T-pose frame 0 (it jumps to frame 1)
+  // Drop a converter's synthetic T-pose frame 0 (it jumps to frame 1) and the
+  // rows some converters blend out of it over (joints turning faster than a
+  // performer's: 1200 degrees/s, at most 0.25 s).
+  bool skip_rest_frame = true;
   Eigen::Vector3d volume_min{-1, -1, 0};  // metres: capture volume, for BodyPose::in_volume
   Eigen::Vector3d volume_max{1, 1, 2.2};  // metres
   // Throws hullcap::Error naming the bad field.

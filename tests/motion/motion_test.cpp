@@ -197,6 +197,45 @@ TEST(MotionClip, DropsTheSyntheticRestFrame) {
   EXPECT_EQ(w.frames[0].joints, m.frames[0].joints);
 }
 
+TEST(MotionClip, DropsTheRowsAConverterBlendsOutOfItsRestFrameOver) {
+  // The default clip with rows 1-3 replaced by a blend from its rest row 0
+  // to row 4 (45 degrees a row on its root, as the Daz conversions do): the
+  // motion starts at row 4, as with the blend cut out by hand.
+  MotionOptions o;
+  o.warmup_s = 0;
+  o.fps = 120;
+  BvhClip clip = parse_bvh(default_motion_path());
+  const auto n = static_cast<std::size_t>(clip.channels);
+  for (std::size_t r = 1; r <= 3; ++r) {
+    for (std::size_t c = 0; c < n; ++c) {
+      clip.motion[r * n + c] =
+          clip.motion[c] + (clip.motion[4 * n + c] - clip.motion[c]) * static_cast<double>(r) / 4;
+    }
+  }
+  const MotionClip m = motion_from_bvh(clip, o);
+  EXPECT_TRUE(m.transform["rest_frame_dropped"].get<bool>());
+  EXPECT_EQ(m.transform["lead_in_rows_dropped"].get<int>(), 4);
+  EXPECT_DOUBLE_EQ(m.source_frame[0], 4.0);
+  BvhClip cut = parse_bvh(default_motion_path());
+  cut.motion.erase(cut.motion.begin(), cut.motion.begin() + 4 * clip.channels);
+  cut.frames -= 4;
+  const MotionClip w = motion_from_bvh(cut, o);
+  EXPECT_EQ(w.transform["lead_in_rows_dropped"].get<int>(), 0);
+  ASSERT_EQ(w.frames.size(), m.frames.size());
+  for (std::size_t i = 0; i < m.frames.size(); i += 60) {
+    for (int k = 0; k < kNumJoints; ++k) {
+      EXPECT_LT((m.frames[i].joints[static_cast<std::size_t>(k)] -
+                 w.frames[i].joints[static_cast<std::size_t>(k)])
+                    .norm(),
+                1e-9)
+          << "frame " << i;
+    }
+  }
+  // Kept with skip_rest_frame off.
+  o.skip_rest_frame = false;
+  EXPECT_EQ(motion_from_bvh(clip, o).transform["lead_in_rows_dropped"].get<int>(), 0);
+}
+
 // Recompute the truth from the BVH with nothing but the recorded transform:
 // p_world = scale * world_from_bvh * p_bvh + translation, at the recorded
 // source row, with the recorded joint definitions.
