@@ -101,9 +101,11 @@ double row_step(const BvhClip& clip, int r) {
 // then the rows it blends out of it over (the Daz and Biovision conversions
 // turn joints by 20-80 degrees a row at 120 Hz for 3-4 rows, then the
 // motion goes on at a few): from there, each row whose step to the next is
-// faster than kLeadInDegPerSecond, for at most kLeadInMaxSeconds. A real
-// performer's joints do not turn that fast, so a clip starting in motion
-// keeps its first row.
+// faster than kLeadInDegPerSecond, for at most kLeadInMaxSeconds. Without a
+// rest frame, only a first row that jumps that fast (biovision/10_01's, 83
+// degrees to row 1 at 30 Hz). The shared clips' first real rows move under
+// 10 degrees a row at 120 Hz; the scan stops at the first such row (real
+// motion can be as fast later: mb/06_08 reaches 10.5 at its seventh row).
 constexpr double kLeadInDegPerSecond = 1200;
 constexpr double kLeadInMaxSeconds = 0.25;
 
