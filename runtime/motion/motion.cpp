@@ -57,30 +57,6 @@ double lowest_foot(const SkeletonMap& map, const BvhGlobalPose& g) {
   return y;
 }
 
-// A synthetic rest frame: the converter's frame 0 with a zero root rotation
-// followed by a jump to the real first pose.
-bool has_rest_frame(const BvhClip& clip) {
-  if (clip.frames < 2 || clip.joints.empty()) return false;
-  const BvhJoint& root = clip.joints.front();
-  const double* f0 = clip.row(0);
-  const double* f1 = clip.row(1);
-  bool root_rotation_zero = false;
-  for (std::size_t c = 0; c < root.channels.size(); ++c) {
-    if (root.channels[c] < Channel::kXrotation) continue;
-    root_rotation_zero = true;
-    if (f0[static_cast<std::size_t>(root.first_channel) + c] != 0.0) return false;
-  }
-  if (!root_rotation_zero) return false;
-  double jump = 0;
-  for (const BvhJoint& j : clip.joints)
-    for (std::size_t c = 0; c < j.channels.size(); ++c)
-      if (j.channels[c] >= Channel::kXrotation) {
-        const auto k = static_cast<std::size_t>(j.first_channel) + c;
-        jump = std::max(jump, std::abs(f1[k] - f0[k]));
-      }
-  return jump > 5.0;  // degrees in 1/120 s: no real motion does that on every joint at rest
-}
-
 // The largest change of any rotation channel from row r to row r + 1,
 // degrees, wrapped to [0, 180] (Euler angles jump by 360 across +-180).
 double row_step(const BvhClip& clip, int r) {
@@ -95,6 +71,23 @@ double row_step(const BvhClip& clip, int r) {
         step = std::max(step, std::min(d, 360.0 - d));
       }
   return step;
+}
+
+// A synthetic rest frame: the converter's frame 0 with a zero root rotation
+// followed by a jump to the real first pose.
+bool has_rest_frame(const BvhClip& clip) {
+  if (clip.frames < 2 || clip.joints.empty()) return false;
+  const BvhJoint& root = clip.joints.front();
+  const double* f0 = clip.row(0);
+  bool root_rotation_zero = false;
+  for (std::size_t c = 0; c < root.channels.size(); ++c) {
+    if (root.channels[c] < Channel::kXrotation) continue;
+    root_rotation_zero = true;
+    if (f0[static_cast<std::size_t>(root.first_channel) + c] != 0.0) return false;
+  }
+  if (!root_rotation_zero) return false;
+  // Degrees in 1/120 s: no real motion does that on every joint at rest.
+  return row_step(clip, 0) > 5.0;
 }
 
 // Rows a converter put before the motion: the rest frame (has_rest_frame),
