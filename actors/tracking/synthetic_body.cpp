@@ -110,7 +110,8 @@ BodyPose puppet_pose(const PuppetParams& pp) {
                   &pose.finger_r, &pose.chest}) {
     place(*p);
   }
-  pose.head_forward = rot * Vec3(std::cos(pp.neck_flexion), 0, -std::sin(pp.neck_flexion));
+  const double face_down = pp.neck_flexion + pp.head_nod;
+  pose.head_forward = rot * Vec3(std::cos(face_down), 0, -std::sin(face_down));
   pose.in_volume = true;
   return pose;
 }

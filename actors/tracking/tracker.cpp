@@ -205,6 +205,12 @@ void TrackerOptions::check() const {
   require(bone_tolerance > 0, "bone_tolerance", "must be > 0 (fraction)");
   require(reinit_height_ratio >= 0 && reinit_height_ratio <= 1, "reinit_height_ratio",
           "must be in [0, 1] (of the measured body's height; 0 = off)");
+  require(face_normal_min_tilt >= 0 && face_normal_min_tilt <= std::numbers::pi / 2,
+          "face_normal_min_tilt", "must be in [0, pi/2] (rad; 0 = always the face shell's normal)");
+  require(warm_reinit_below >= 0 && warm_reinit_below < 0.5, "warm_reinit_below",
+          "must be in [0, 0.5) (of the measured body's stature)");
+  require(warm_reinit_above >= 0 && warm_reinit_above < 0.5, "warm_reinit_above",
+          "must be in [0, 0.5) (of the measured body's stature)");
   require(reinit_wait_frames >= 0, "reinit_wait_frames", "must be >= 0 (frames)");
   require(init_face_margin >= 0 && init_face_margin < 0.5, "init_face_margin",
           "must be in [0, 0.5) (of L_stat; 0 = the top-most skin component)");
@@ -704,7 +710,7 @@ Eigen::Vector3d Tracker::elbow_from(std::span<const std::uint32_t> farm, const V
 // ----------------------------------------------------------------- head ---
 
 Eigen::Vector3d Tracker::face_direction(const Vec3& face_c, const Vec3& head_c, const Vec3& axis,
-                                        const Vec3& ref) const {
+                                        const Vec3& ref, bool* from_centroid) const {
   // The paper's D_b2f = Cog(V_face) - C is a few centimetres long when the
   // face is seen with the front of the neck (its centroid then lies below C
   // more than in front of it), so its direction orthogonal to the head axis
@@ -716,6 +722,14 @@ Eigen::Vector3d Tracker::face_direction(const Vec3& face_c, const Vec3& head_c, 
   if (!options_.face_normal || new_face_all_.size() < 8) return paper;
   const Inertia fi = inertia(new_face_all_);
   if (fi.eigenvalues[1] < 1.5 * fi.eigenvalues[2]) return paper;  // not a shell
+  // A face looking down (or up) has its shell's normal along the head axis:
+  // what lies across the axis is noise, and the centroid's offset is the
+  // better direction.
+  if (options_.face_normal_min_tilt > 0 &&
+      std::abs(fi.axes.col(2).dot(axis)) > std::cos(options_.face_normal_min_tilt)) {
+    *from_centroid = true;
+    return paper;
+  }
   Vec3 n = orthogonal_unit(fi.axes.col(2), axis, paper);
   // Sign: while tracking, the face centroid's side of the head centre when
   // it lies clearly on one (face_sign_margin), else the previous direction
@@ -894,7 +908,8 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   cur_.b = c - axis * rj;
   J(cur_.j, Joint::kNeck) = cur_.b;
   cur_.face_offset = face_c - c;
-  cur_.b2f = face_direction(face_c, c, axis, init ? Vec3(face_c - c) : prev_.b2f);
+  cur_.b2f =
+      face_direction(face_c, c, axis, init ? Vec3(face_c - c) : prev_.b2f, &out.face_centroid);
   deactivate(set_a_);
   return true;
 }
@@ -2624,7 +2639,8 @@ PoseResult Tracker::update(const TrackerInput& in) {
   bool ok = load(in, out);
   if (ok && !have_track_) {
     warm_init_ = (options_.warm_reinit || known_body_) && have_measured_body_ &&
-                 std::abs(stature_now_ - measured_body_.stature) < 0.05 * measured_body_.stature;
+                 stature_now_ > (1 - options_.warm_reinit_below) * measured_body_.stature &&
+                 stature_now_ < (1 + options_.warm_reinit_above) * measured_body_.stature;
     // After a loss (not before this tracker's first track: a body given
     // beforehand may be someone else's).
     const bool crouching = ever_tracked_ && have_measured_body_ &&

@@ -233,6 +233,10 @@ struct TrackerOptions {
   // skin voxels, signed by the paper's centroid direction) rather than from
   // the centroid direction alone.
   bool face_normal = true;
+  // ... unless that normal lies within this of the head axis (rad; a face
+  // looking down at the floor: its normal's part across the axis is noise;
+  // 0 = always the normal).
+  double face_normal_min_tilt = 0.5;
   // While tracking, the face shell's normal takes its sign from the face
   // centroid's side of the head centre when that lies farther than this
   // (head radii) along it, else from the previous direction (which a fast
@@ -406,7 +410,7 @@ struct TrackerOptions {
   bool carry_hands_with_torso = true;
   int refine_frames = 30;  // frames after init over which L_stat is averaged
   // Beyond the paper: after a loss, a person about as tall as the body
-  // measured over a whole refine period (within 5 %) is taken to be that
+  // measured over a whole refine period (see below) is taken to be that
   // person again: the measured body is kept, and the initialisation takes
   // touching forearms (each hand's side of the plane between the hands;
   // sides still from D_l2r) and joined hands (one blob, its forearms split
@@ -414,6 +418,15 @@ struct TrackerOptions {
   // would refuse for as long as the hands stay near each other (a dance
   // hold).
   bool warm_reinit = true;
+  // "About as tall": at most warm_reinit_below shorter and warm_reinit_above
+  // taller than the measured stature (fractions of it). Taller by more than
+  // 5 % is common: the stature is a mean over the refine frames, and a
+  // performer who bobs up in a skip or a run measures over it (daz/05_14
+  // enters mid-stride, its head at 1.62 m, 1.65 in the hull, against 1.56
+  // measured); shorter is a pose bent out of the initialisation's (coming
+  // out of a cartwheel: mb/05_06).
+  double warm_reinit_below = 0.05;
+  double warm_reinit_above = 0.08;
   // ... and after a loss, a person shorter than reinit_height_ratio of that
   // body's height is taken to be that person crouching, not a shorter one:
   // no cold initialisation (which would measure a new, short body and keep
@@ -537,6 +550,8 @@ struct PoseResult {
   bool warm_init = false;      // initialised again with the measured body (warm_reinit)
   bool arm_swap = false;       // the hands' sides were swapped by the arms' hull evidence
   bool width_heading = false;  // D_b2f from the chest's widths (torso_width_heading)
+  bool face_centroid = false;  // the face's D_b2f from its centroid: its shell faces along the
+                               // head axis (face_normal_min_tilt)
   // The torso set's width / depth variance ratio across its axis (D_b2f from
   // its depth axis when over torso_anisotropy), and D_b2f as the head gave it.
   double torso_spread = 0;
@@ -610,7 +625,8 @@ class Tracker {
   bool width_heading(const Eigen::Vector3d& d, const Eigen::Vector3d& ref,
                      const Eigen::Vector3d& spread, Eigen::Vector3d* l2r);
   Eigen::Vector3d face_direction(const Eigen::Vector3d& face_c, const Eigen::Vector3d& head_c,
-                                 const Eigen::Vector3d& axis, const Eigen::Vector3d& ref) const;
+                                 const Eigen::Vector3d& axis, const Eigen::Vector3d& ref,
+                                 bool* from_centroid) const;
   bool fit_hands(bool init, PoseResult& out);
   void fit_shoulders();
   [[nodiscard]] Eigen::Vector3d hip_prior(bool right) const;

@@ -1082,6 +1082,17 @@ TEST(Tracker, StartsWithAKnownBodyFromAnEarlierPass) {
   EXPECT_FALSE(ro.front().warm_init);
   EXPECT_LT(ro.back().body_frames, done.body_frames);
   EXPECT_NEAR(ro.front().body.stature, done.body.stature, 0.02);
+  // Up to 8 % taller than the body is still them (warm_reinit_above: a
+  // skip, a run), shorter by more than 5 % is not (warm_reinit_below).
+  for (const double f : {1 / 1.07, 1.06}) {
+    Anthropometry body = done.body;
+    body.stature *= f;
+    Tracker t(o);
+    t.set_known_body(body);
+    const auto r = run(t, g, 1, stepping_legs_apart);
+    ASSERT_EQ(r.front().state, TrackState::kTracking) << r.front().reason;
+    EXPECT_EQ(r.front().warm_init, f < 1) << "known body " << f << " of the measured";
+  }
 
   EXPECT_THROW(other.set_known_body(Anthropometry{}), Error);
 }
@@ -1744,6 +1755,51 @@ TEST(Tracker, FacingTurnsAtMostTheMaximumStepPerFrame) {
   for (const PoseResult& r : rd) EXPECT_EQ(r.facing_fix, 0) << "frame " << r.frame;
 }
 
+TEST(Tracker, TakesTheHeadingFromTheFacesCentroidWhenTheFaceLooksDown) {
+  // The face nods down by 1.2 rad (chin to chest, as held-out
+  // biovision/10_01 watching the ball) while the body turns a quarter turn
+  // (3 degrees per frame): the face shell's normal lies within 0.5 rad of
+  // the head axis (on the studio's hulls what little of it lies across the
+  // axis points anywhere: 60-140 degrees off there), so the face's heading
+  // comes from its centroid's offset, which follows the turn. Upright, the
+  // shell's normal gives it. (The torso's depth axis is off: the arms at the
+  // puppet's sides make its round trunk wider than deep and give the
+  // heading themselves; biovision's spread ratio was 1.05-1.15.)
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p;
+    p.head_nod = ramp(i, 5, 15, 0.0, 1.2);
+    p.yaw = ramp(i, 20, 50, 0.0, kPi / 2);
+    return p;
+  };
+  TrackerOptions o;
+  o.torso_depth_axis = false;
+  const auto centroid_frames = [&](const TrackerOptions& opts, double* worst) {
+    Tracker tracker(opts);
+    std::vector<int> frames;
+    *worst = 0;
+    for (const PoseResult& r : run(tracker, g, 60, script)) {
+      EXPECT_EQ(r.state, TrackState::kTracking) << "frame " << r.frame << ": " << r.reason;
+      if (r.face_centroid) frames.push_back(r.frame);
+      const double yaw = script(r.frame).yaw;
+      const Eigen::Vector2d truth(std::cos(yaw), std::sin(yaw));
+      const Eigen::Vector2d est = r.back_to_front.head<2>().normalized();
+      *worst = std::max(*worst, std::acos(std::clamp(truth.dot(est), -1.0, 1.0)));
+    }
+    return frames;
+  };
+  double worst = 0;
+  const std::vector<int> frames = centroid_frames(o, &worst);
+  std::printf("  %zu frames' heading from the face centroid; worst heading error %.3f rad\n",
+              frames.size(), worst);
+  EXPECT_LT(worst, 0.1);
+  ASSERT_FALSE(frames.empty());
+  EXPECT_GE(frames.front(), 5);                    // not while upright
+  EXPECT_GE(static_cast<int>(frames.size()), 40);  // the nod and the whole turn after it
+  o.face_normal_min_tilt = 0;
+  EXPECT_TRUE(centroid_frames(o, &worst).empty());
+}
+
 TEST(TrackerOptions, SetByName) {
   TrackerOptions o;
   set_tracker_option(o, "pelvis_ratio=0.3");
@@ -1798,7 +1854,11 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.hip_forward_max_tilt = 0; },
                    +[](TrackerOptions& x) { x.hip_forward_slab_ratio = 0; },
                    +[](TrackerOptions& x) { x.hip_forward_max_ratio = 0.3; },
-                   +[](TrackerOptions& x) { x.recover_perp = 1; }}) {
+                   +[](TrackerOptions& x) { x.recover_perp = 1; },
+                   +[](TrackerOptions& x) { x.face_normal_min_tilt = -0.1; },
+                   +[](TrackerOptions& x) { x.face_normal_min_tilt = 2; },
+                   +[](TrackerOptions& x) { x.warm_reinit_below = 0.5; },
+                   +[](TrackerOptions& x) { x.warm_reinit_above = -0.01; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
