@@ -37,6 +37,12 @@ constexpr std::pair<const char*, double Anthropometry::*> kSignedFields[] = {
     {"hip_forward", &Anthropometry::hip_forward},
 };
 
+// Optional fields (metres, in [0, 1]): a body file written before them
+// reads as 0 (not measured).
+constexpr std::pair<const char*, double Anthropometry::*> kOptionalFields[] = {
+    {"neck_drop", &Anthropometry::neck_drop},
+};
+
 // A field's number, in [lo, hi] metres; the error names where and the field.
 double field_value(const nlohmann::json& value, const std::string& where, const char* name,
                    double lo, double hi) {
@@ -58,6 +64,7 @@ nlohmann::ordered_json to_json(const Anthropometry& body) {
   nlohmann::ordered_json j;
   for (const auto& [name, member] : kFields) j[name] = body.*member;
   for (const auto& [name, member] : kSignedFields) j[name] = body.*member;
+  for (const auto& [name, member] : kOptionalFields) j[name] = body.*member;
   return j;
 }
 
@@ -72,6 +79,10 @@ Anthropometry anthropometry_from_json(const nlohmann::json& j, const std::string
   for (const auto& [name, member] : kSignedFields) {
     const auto it = j.find(name);
     if (it != j.end()) body.*member = field_value(*it, where, name, -1, 1);
+  }
+  for (const auto& [name, member] : kOptionalFields) {
+    const auto it = j.find(name);
+    if (it != j.end()) body.*member = field_value(*it, where, name, 0, 1);
   }
   if (!(body.stature > 0)) throw Error(fmt::format("{}: field 'stature' must be > 0 m", where));
   return body;

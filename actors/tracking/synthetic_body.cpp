@@ -46,7 +46,7 @@ BodyPose puppet_pose(const PuppetParams& pp) {
   // the studio is driven by: a short head segment (Head joint to its End
   // Site), a long shank, a short forearm.
   const double hip_z = 0.589 * h;
-  J(j, Joint::kNeck) = Vec3(0, 0, 0.922 * h);
+  J(j, Joint::kNeck) = Vec3(0, 0, (0.987 - pp.head_length) * h);
   J(j, Joint::kHeadTop) = Vec3(0.005 * h, 0, 0.987 * h);
   {
     // Neck flexion: the Head joint and its End Site turn forward about the
@@ -130,8 +130,13 @@ void voxelise_body(const BodyPose& pose, const GridSpec& grid, SyntheticSets& ou
   const Vec3 neck_axis = (at(Joint::kNeck) - neck_base).normalized();
   const Vec3 head_c = at(Joint::kNeck) + neck_axis * 0.032 * h;
   const double head_r = 0.05 * h;
+  // A head segment longer than the default's (PuppetParams::head_length)
+  // stretches the head sphere into a capsule along the neck by the excess.
+  const double excess =
+      (at(Joint::kHeadTop) - at(Joint::kNeck)).norm() - std::hypot(0.005, 0.065) * h;
+  const Vec3 head_hi = excess > 1e-4 * h ? Vec3(head_c + neck_axis * excess) : head_c;
   std::vector<Prim> prims;
-  prims.push_back({head_c, head_c, head_r, head_r, options.skin_face, pose.head_forward});
+  prims.push_back({head_c, head_hi, head_r, head_r, options.skin_face, pose.head_forward});
   const Vec3 none = Vec3::Zero();
   prims.push_back({neck_base, head_c, 0.033 * h, 0.033 * h, false, none});
   prims.push_back({at(Joint::kPelvis), pose.chest, 0.07 * h, 0.075 * h, false, none});

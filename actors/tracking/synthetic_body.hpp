@@ -24,9 +24,10 @@ struct PuppetParams {
   std::array<double, 2> hip_flexion{0, 0};          // rad: thigh swung forward (negative = back)
   std::array<double, 2> hip_abduction{0.08, 0.08};  // rad: legs apart
   std::array<double, 2> knee_flexion{0, 0};         // rad: calf bent backwards
-  double neck_flexion = 0;  // rad: head and neck bent forward about the base of the neck
-  double head_nod = 0;      // rad: the face turned further down (chin to chest), shape unchanged
-  double hip_forward = 0;   // the hip joints ahead of the spine, / height (some skeletons' are)
+  double neck_flexion = 0;     // rad: head and neck bent forward about the base of the neck
+  double head_length = 0.065;  // Head joint to its End Site, / height (the head a capsule along it)
+  double head_nod = 0;         // rad: the face turned further down (chin to chest), shape unchanged
+  double hip_forward = 0;      // the hip joints ahead of the spine, / height (some skeletons' are)
   double shoulder_forward = 0;  // the shoulder joints ahead of the spine, / height (arms raised)
   double upper_arm = 0.19;      // shoulder to elbow, / height
   double forearm = 0.105;       // elbow to wrist, / height (the hand centre is 0.03 h further)

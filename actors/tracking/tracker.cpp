@@ -372,6 +372,13 @@ void Tracker::set_body(double stature, bool last) {
     const double cap = o.hip_forward_max_ratio * stature;
     body_.hip_forward = std::clamp(*q, -cap, cap);
   }
+  body_.neck_drop = 0;
+  if (o.neck_crown_margin_ratio >= 0 && crowns_.size() >= 8) {
+    tmp_widths_ = crowns_;
+    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
+    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+    body_.neck_drop = std::max(0.0, *q - o.neck_crown_margin_ratio * stature);
+  }
   body_.foot_reach = 0;
   if (o.pointed_foot_fraction > 0 && foot_reaches_.size() >= 8) {
     tmp_widths_ = foot_reaches_;
@@ -888,6 +895,7 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   const double rj =
       options_.head_joint_ratio > 0 ? options_.head_joint_ratio * body_.stature : body_.head_radius;
   J(cur_.j, Joint::kHeadTop) = c + axis * rj;
+  crown_ = 0;
   if (options_.head_top_below_hull_ratio >= 0) {
     // The crown: the highest active voxel along the axis near it, in a
     // sphere larger than the head's (a long head pokes out of R_head).
@@ -904,9 +912,13 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
     const double half_voxel = 0.5 * grid_.voxel_size().z();
     J(cur_.j, Joint::kHeadTop) =
         c + axis * (top + half_voxel - options_.head_top_below_hull_ratio * body_.stature);
+    crown_ = top + half_voxel;
   }
+  // B, the torso's anchor, where the body's ratios and measured drops are
+  // taken from; the neck joint (the skeleton's Head joint) as far below the
+  // head centre as the crown lies above it, once that is measured.
   cur_.b = c - axis * rj;
-  J(cur_.j, Joint::kNeck) = cur_.b;
+  J(cur_.j, Joint::kNeck) = body_.neck_drop > 0 ? Vec3(c - axis * body_.neck_drop) : cur_.b;
   cur_.face_offset = face_c - c;
   cur_.b2f =
       face_direction(face_c, c, axis, init ? Vec3(face_c - c) : prev_.b2f, &out.face_centroid);
@@ -2672,6 +2684,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
       for (auto& w : arm_totals_) w.fill(0);
       arm_frames_ = 0;
       crotch_drops_.clear();
+      crowns_.clear();
       hip_forwards_.clear();
       knees_local_.clear();
       feet_local_.clear();
@@ -2734,6 +2747,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
         const double c = crotch_extent();
         if (c > 0) crotch_drops_.push_back(c);
       }
+      if (options_.neck_crown_margin_ratio >= 0 && crown_ > 0) crowns_.push_back(crown_);
       set_body(stature_sum_ / frames_since_init_, frames_since_init_ == options_.refine_frames);
       // The free bones' references follow the measured body while it is
       // refined (the shoulders' width and the pelvis move to the subject's).

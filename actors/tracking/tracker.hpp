@@ -326,6 +326,11 @@ struct TrackerOptions {
   // Head top from the hull: the top of the head set along its axis less this
   // (the joint under the scalp), / L_stat; < 0 = C + head_joint_ratio along the axis.
   double head_top_below_hull_ratio = 0.015;
+  // The neck joint as far below the head centre as the crown lies above it
+  // (the median over the refine frames), less this (/ L_stat; < 0 = at B,
+  // C - head_joint_ratio along the axis, as before the median has 8 frames).
+  // B itself, the torso's anchor, stays there.
+  double neck_crown_margin_ratio = 0.02;
   int head_max_iterations = 20;
   double epsilon_torso = 0.002;  // m: lower cap step (and axis-to-centroid distance) that ends it
   int torso_max_iterations = 20;
@@ -530,6 +535,7 @@ struct Anthropometry {
   double hip_forward = 0;          // the hips' prior ahead of the torso axis along D_b2f (signed)
   double crotch_drop = 0;          // B to the crotch along D_t2d (0 = not measured)
   double foot_reach = 0;           // a flat foot's reach from the shank's axis (0 = not measured)
+  double neck_drop = 0;  // head centre to the neck joint along the head axis (0 = not measured)
 };
 
 struct PoseResult {
@@ -718,6 +724,7 @@ class Tracker {
   bool have_track_ = false;
   bool ever_tracked_ = false;
   int frames_since_init_ = 0;
+  double crown_ = 0;  // the crown above the head centre along its axis, this frame (0 = none)
   double stature_sum_ = 0;
   std::vector<double> shoulder_widths_;       // shoulder_extent() over the refine frames
   std::vector<double> shoulder_widths_hung_;  // the same, sides whose hand hangs below
@@ -734,6 +741,7 @@ class Tracker {
       arm_totals_{};
   int arm_frames_ = 0;
   std::vector<double> crotch_drops_;  // crotch_extent() over the refine frames
+  std::vector<double> crowns_;        // crown_ over the refine frames (neck_crown_margin_ratio)
   std::vector<double> hip_forwards_;  // the thighs' hips ahead of the prior, refine frames
   // Knees in the torso frame (along D_t2d from B, outwards, forwards) over
   // the refine frames, for the thigh length from the hips' prior.

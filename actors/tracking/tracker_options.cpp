@@ -102,6 +102,7 @@ constexpr Named kFields[] = {
     {"recover_sign_from_held", &TrackerOptions::recover_sign_from_held},
     {"recover_perp", &TrackerOptions::recover_perp},
     {"warm_reinit", &TrackerOptions::warm_reinit},
+    {"neck_crown_margin_ratio", &TrackerOptions::neck_crown_margin_ratio},
     {"face_normal_min_tilt", &TrackerOptions::face_normal_min_tilt},
     {"warm_reinit_below", &TrackerOptions::warm_reinit_below},
     {"warm_reinit_above", &TrackerOptions::warm_reinit_above},

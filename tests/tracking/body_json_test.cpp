@@ -29,6 +29,7 @@ Anthropometry some_body() {
   b.crotch_drop = 0.6;
   b.foot_reach = 0.11;
   b.hip_forward = -0.02;
+  b.neck_drop = 0.07;
   return b;
 }
 
@@ -54,6 +55,7 @@ TEST(BodyJson, RoundTripsEveryField) {
   EXPECT_EQ(r.crotch_drop, 0.6);
   EXPECT_EQ(r.foot_reach, 0.11);
   EXPECT_EQ(r.hip_forward, -0.02);
+  EXPECT_EQ(r.neck_drop, 0.07);
   // A bare body file, and a summary.json's body pass.
   EXPECT_EQ(to_json(read_body_file(write("bare.json", to_json(b).dump()))), to_json(b));
   nlohmann::json summary;
@@ -70,8 +72,10 @@ TEST(BodyJson, RoundTripsEveryField) {
 TEST(BodyJson, ReadsABodyFileWrittenBeforeTheSignedFieldsAsZero) {
   nlohmann::json j = to_json(some_body());
   j.erase("hip_forward");
+  j.erase("neck_drop");
   const Anthropometry r = read_body_file(write("older.json", j.dump()));
   EXPECT_EQ(r.hip_forward, 0);
+  EXPECT_EQ(r.neck_drop, 0);  // not measured: B from head_joint_ratio
   EXPECT_EQ(r.foot_reach, 0.11);
 }
 
@@ -99,6 +103,11 @@ TEST(BodyJson, BadFilesNameTheFileAndTheField) {
   j["hip_forward"] = "ahead";
   e = error_of(write("forward_type.json", j.dump()));
   EXPECT_NE(e.find("field 'hip_forward' must be a number"), std::string::npos) << e;
+
+  j = to_json(some_body());
+  j["neck_drop"] = 2;
+  e = error_of(write("neck.json", j.dump()));
+  EXPECT_NE(e.find("field 'neck_drop' must be in [0, 1] m"), std::string::npos) << e;
 
   j = to_json(some_body());
   j["stature"] = 0;

@@ -1755,6 +1755,41 @@ TEST(Tracker, FacingTurnsAtMostTheMaximumStepPerFrame) {
   for (const PoseResult& r : rd) EXPECT_EQ(r.facing_fix, 0) << "frame " << r.frame;
 }
 
+TEST(Tracker, PlacesTheNeckAsFarBelowTheHeadCentreAsTheCrownIsAboveIt) {
+  // A long head segment (Head joint to its End Site 0.095 of the height, as
+  // the studio's daz skeleton's; the puppet's default is 0.065, the mb
+  // skeletons' 0.053-0.072): the head's hull is as long, and the Head joint
+  // (B) lies as far below its middle as the crown lies above it. The median
+  // of the crown's height over the refine frames places B from the head
+  // centre (body.neck_drop); the fixed head_joint_ratio leaves it 3 cm high.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto script = [](int i) {
+    PuppetParams p = stepping_legs_apart(i);
+    p.head_length = 0.095;
+    return p;
+  };
+  const auto neck_error = [&](const TrackerOptions& o, double* drop) {
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, 35, script, &truth);
+    EXPECT_EQ(rs.back().state, TrackState::kTracking) << describe(rs.back(), truth.back());
+    *drop = rs.back().body.neck_drop;
+    return joint_error(rs.back(), truth.back(), idx(Joint::kNeck));
+  };
+  double drop = 0;
+  const double crown = neck_error(TrackerOptions{}, &drop);
+  TrackerOptions fixed;
+  fixed.neck_crown_margin_ratio = -1;
+  double none = 0;
+  const double ratio = neck_error(fixed, &none);
+  std::printf("  neck error: from the crown %.3f m (neck_drop %.3f m), fixed ratio %.3f m\n", crown,
+              drop, ratio);
+  EXPECT_GT(drop, 0);
+  EXPECT_EQ(none, 0);
+  EXPECT_LT(crown, 0.015);
+  EXPECT_GT(ratio, 0.025);
+}
+
 TEST(Tracker, TakesTheHeadingFromTheFacesCentroidWhenTheFaceLooksDown) {
   // The face nods down by 1.2 rad (chin to chest, as held-out
   // biovision/10_01 watching the ball) while the body turns a quarter turn
