@@ -10,6 +10,12 @@ namespace {
 
 using Vec3 = Eigen::Vector3d;
 
+// The head top (the Head joint's End Site), / height: how high, how far
+// ahead of the spine; and the default head segment (PuppetParams::head_length).
+constexpr double kHeadTopZ = 0.987;
+constexpr double kHeadTopAhead = 0.005;
+constexpr double kDefaultHeadLength = 0.065;
+
 Vec3& J(Joints15& j, Joint k) { return j[static_cast<std::size_t>(idx(k))]; }
 
 // Unit direction for a limb hanging down, rotated forward by flex and
@@ -46,8 +52,8 @@ BodyPose puppet_pose(const PuppetParams& pp) {
   // the studio is driven by: a short head segment (Head joint to its End
   // Site), a long shank, a short forearm.
   const double hip_z = 0.589 * h;
-  J(j, Joint::kNeck) = Vec3(0, 0, (0.987 - pp.head_length) * h);
-  J(j, Joint::kHeadTop) = Vec3(0.005 * h, 0, 0.987 * h);
+  J(j, Joint::kNeck) = Vec3(0, 0, (kHeadTopZ - pp.head_length) * h);
+  J(j, Joint::kHeadTop) = Vec3(kHeadTopAhead * h, 0, kHeadTopZ * h);
   {
     // Neck flexion: the Head joint and its End Site turn forward about the
     // base of the neck (where the voxelised neck starts).
@@ -132,8 +138,8 @@ void voxelise_body(const BodyPose& pose, const GridSpec& grid, SyntheticSets& ou
   const double head_r = 0.05 * h;
   // A head segment longer than the default's (PuppetParams::head_length)
   // stretches the head sphere into a capsule along the neck by the excess.
-  const double excess =
-      (at(Joint::kHeadTop) - at(Joint::kNeck)).norm() - std::hypot(0.005, 0.065) * h;
+  const double excess = (at(Joint::kHeadTop) - at(Joint::kNeck)).norm() -
+                        std::hypot(kHeadTopAhead, kDefaultHeadLength) * h;
   const Vec3 head_hi = excess > 1e-4 * h ? Vec3(head_c + neck_axis * excess) : head_c;
   std::vector<Prim> prims;
   prims.push_back({head_c, head_hi, head_r, head_r, options.skin_face, pose.head_forward});

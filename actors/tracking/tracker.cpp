@@ -366,25 +366,16 @@ void Tracker::set_body(double stature, bool last) {
   }
   body_.hip_forward = 0;
   if (o.measure_hip_forward && hip_forwards_.size() >= 8) {
-    tmp_widths_ = hip_forwards_;
-    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
-    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
     const double cap = o.hip_forward_max_ratio * stature;
-    body_.hip_forward = std::clamp(*q, -cap, cap);
+    body_.hip_forward = std::clamp(median_of(hip_forwards_), -cap, cap);
   }
   body_.neck_drop = 0;
   if (o.neck_crown_margin_ratio >= 0 && crowns_.size() >= 8) {
-    tmp_widths_ = crowns_;
-    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
-    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
-    body_.neck_drop = std::max(0.0, *q - o.neck_crown_margin_ratio * stature);
+    body_.neck_drop = std::max(0.0, median_of(crowns_) - o.neck_crown_margin_ratio * stature);
   }
   body_.foot_reach = 0;
   if (o.pointed_foot_fraction > 0 && foot_reaches_.size() >= 8) {
-    tmp_widths_ = foot_reaches_;
-    const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
-    std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
-    body_.foot_reach = *q;
+    body_.foot_reach = median_of(foot_reaches_);
   }
   if (o.leg_length_quantile > 0 && body_.crotch_drop > 0 && feet_local_.size() >= 8) {
     const Vec3 hip(body_.hip_drop, o.hip_half_width_ratio * stature, body_.hip_forward);
@@ -405,6 +396,13 @@ void Tracker::set_body(double stature, bool last) {
     std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
     body_.thigh = std::clamp(*q, 0.18 * stature, 0.32 * stature);
   }
+}
+
+double Tracker::median_of(const std::vector<double>& values) {
+  tmp_widths_ = values;
+  const auto q = tmp_widths_.begin() + static_cast<std::ptrdiff_t>(tmp_widths_.size() / 2);
+  std::nth_element(tmp_widths_.begin(), q, tmp_widths_.end());
+  return *q;
 }
 
 double Tracker::crotch_extent() const {

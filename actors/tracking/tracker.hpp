@@ -700,6 +700,9 @@ class Tracker {
   using ShoulderTops = std::array<float, 2 * kShoulderBins>;
   void shoulder_tops(ShoulderTops& out) const;
   [[nodiscard]] double crotch_extent() const;
+  // The median (the upper one of an even count) of values, sorted partly in
+  // tmp_widths_; values must not be empty.
+  double median_of(const std::vector<double>& values);
   void finish(PoseResult& out);
 
   // Active-set helpers (positions into pts_).
