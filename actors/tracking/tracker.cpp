@@ -163,6 +163,8 @@ void TrackerOptions::check() const {
   require(second_body_ratio >= 0 && second_body_ratio <= 1, "second_body_ratio",
           "must be in [0, 1] (of the largest body's voxels; 0 = off)");
   require(foot_plant_rise >= 0, "foot_plant_rise", "must be >= 0 m");
+  require(foot_plant_footprint_rest >= 0 && foot_plant_footprint_rest <= 1,
+          "foot_plant_footprint_rest", "must be in [0, 1] (fraction of the plant's component)");
   require(foot_plant_radius > 0 && foot_plant_radius < 0.5, "foot_plant_radius",
           "must be in (0, 0.5) m");
   require(face_sign_margin >= 0 && face_sign_margin <= 1, "face_sign_margin",
@@ -1906,7 +1908,7 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   if (!init && body_.crotch_drop > 0) out.legs_split = split_legs_below_crotch(seg);
   if (init) cur_.planted = {false, false};
   if (!init && !out.legs_split && options_.foot_plant_frames > 0) {
-    out.feet_planted = split_feet_at_plants();
+    out.feet_planted = split_feet_at_plants(&out.feet_footprint);
   }
   for (std::size_t k = 0; k < pts_.size(); ++k) {
     if (active_[k] == 0) continue;
@@ -2075,7 +2077,8 @@ bool Tracker::fit_legs(bool init, PoseResult& out) {
   return true;
 }
 
-bool Tracker::split_feet_at_plants() {
+bool Tracker::split_feet_at_plants(bool* by_footprint) {
+  *by_footprint = false;
   if (!cur_.planted[0] && !cur_.planted[1]) return false;
   const auto zmax = static_cast<float>(grid_.min.z() + options_.feet_height_ratio * body_.stature);
   labelled_cut_ = -1;  // set_c_ and hand_comps_ are the feet's now
@@ -2114,16 +2117,56 @@ bool Tracker::split_feet_at_plants() {
   }
   if (at[0] == -2 || at[1] == -2 || (at[0] >= 0 && at[0] == at[1])) return false;
   if (at[0] < 0 && at[1] < 0) return false;
+  const auto cols = static_cast<std::uint32_t>(grid_.nx) * static_cast<std::uint32_t>(grid_.ny);
   // A planted foot's component that also reaches the other ankle's last
   // place, or has grown by half since the plant was first held, holds both
-  // feet (touching, or merged at a coarse grid): no say.
+  // feet (touching, or merged at a coarse grid): split by the plant's
+  // footprint when only that foot is planted, else no say.
   for (int side = 0; side < 2; ++side) {
     if (at[side] < 0) continue;
+    const auto s = static_cast<std::size_t>(side);
     const auto c = static_cast<std::size_t>(at[side]);
-    if (reaches(c, J(prev_.j, side == 1 ? Joint::kFootL : Joint::kFootR))) return false;
-    int& n = cur_.plant_size[static_cast<std::size_t>(side)];
-    if (n == 0) n = static_cast<int>(feet.size(c));
-    if (2 * feet.size(c) > 3 * static_cast<std::size_t>(n)) return false;
+    int& n = cur_.plant_size[s];
+    auto& cells = cur_.plant_cells[s];
+    const Vec3& other_ankle = J(prev_.j, side == 1 ? Joint::kFootL : Joint::kFootR);
+    const bool both =
+        reaches(c, other_ankle) || (n > 0 && 2 * feet.size(c) > 3 * static_cast<std::size_t>(n));
+    if (both) {
+      // Not when the other ankle was above the floor slab (a foot raised
+      // over the stance foot is not in its component).
+      if (!options_.foot_plant_footprint || cells.empty() || cur_.planted[1 - s] ||
+          other_ankle.z() >= zmax) {
+        return false;
+      }
+      const auto comp = feet.component(c);
+      const auto outside = [&](std::uint32_t m) {
+        return !in_footprint(side, ids_[set_c_[m]] % cols);
+      };
+      const auto rest = std::count_if(comp.begin(), comp.end(), outside);
+      if (static_cast<double>(rest) >= options_.foot_plant_footprint_rest * n) {
+        for (std::uint32_t m : comp) {
+          leg_side_[set_c_[m]] = static_cast<std::int8_t>(outside(m) ? 1 - side : side);
+        }
+        *by_footprint = true;
+        return true;
+      }
+      // Too little outside the footprint for a foot: the other foot is
+      // another component as large (this one all the planted foot's) or
+      // hidden in the footprint (none: no say).
+      bool other = false;
+      for (std::size_t o = 0; o < feet.count() && !other; ++o) {
+        other =
+            o != c && static_cast<double>(feet.size(o)) >= options_.foot_plant_footprint_rest * n;
+      }
+      if (!other) return false;
+    }
+    if (n == 0) {
+      n = static_cast<int>(feet.size(c));
+      cells.clear();
+      for (std::uint32_t m : feet.component(c)) cells.push_back(ids_[set_c_[m]] % cols);
+      std::sort(cells.begin(), cells.end());
+      cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+    }
   }
   // A planted foot's component is its own; the largest other one is the
   // other foot's when that foot is not planted elsewhere.
@@ -2147,6 +2190,21 @@ bool Tracker::split_feet_at_plants() {
   return true;
 }
 
+bool Tracker::in_footprint(int side, std::uint32_t col) const {
+  // In the plant's footprint, or one column from it across the floor.
+  const auto& cells = cur_.plant_cells[static_cast<std::size_t>(side)];
+  const auto nx = static_cast<std::uint32_t>(grid_.nx);
+  const auto ny = static_cast<std::uint32_t>(grid_.ny);
+  const std::uint32_t x = col % nx;
+  const std::uint32_t y = col / nx;
+  for (std::uint32_t yy = y > 0 ? y - 1 : 0; yy <= std::min(y + 1, ny - 1); ++yy) {
+    for (std::uint32_t xx = x > 0 ? x - 1 : 0; xx <= std::min(x + 1, nx - 1); ++xx) {
+      if (std::binary_search(cells.begin(), cells.end(), xx + nx * yy)) return true;
+    }
+  }
+  return false;
+}
+
 void Tracker::update_plants() {
   const double step = options_.foot_still_step;
   const double r = options_.foot_plant_radius;
@@ -2166,7 +2224,10 @@ void Tracker::update_plants() {
     cur_.still[s] = still ? cur_.still[s] + 1 : 0;
     // An ankle that left its plant (its leg found elsewhere) drops it.
     if (cur_.planted[s] && across(f, cur_.plant[s]) > 2 * r) cur_.planted[s] = false;
-    if (!cur_.planted[s]) cur_.plant_size[s] = 0;
+    if (!cur_.planted[s]) {
+      cur_.plant_size[s] = 0;
+      cur_.plant_cells[s].clear();
+    }
     if (cur_.still[s] >= options_.foot_plant_frames) {
       cur_.planted[s] = true;
       cur_.plant[s] = f;

@@ -386,13 +386,25 @@ struct TrackerOptions {
   // and the other large one the other foot's: a swinging foot passing a
   // stance foot then cannot take it. A component that also reaches the
   // other ankle's last place, or has grown by half since the plant was
-  // first held, holds both feet and is left to the mapping. The plant is
+  // first held, holds both feet (split as below, or left to the mapping). The plant is
   // dropped once no such component is there (the foot lifted) or the ankle
   // is more than 2 foot_plant_radius from it. 0 = off.
   int foot_plant_frames = 3;
   double foot_still_step = 0.03;
   double foot_plant_radius = 0.06;
   double foot_plant_rise = 0.03;  // m: a foot this much higher than the other is not planted
+  // ... and a component holding both feet while only one is planted (the
+  // swinging foot passing the stance foot in a stride) is split by the
+  // plant's footprint instead: the floor columns its component covered when
+  // the plant was first held (a planted foot does not move) are the planted
+  // foot's, one voxel about them too, and the rest of it is the other
+  // foot's, unless that rest is under foot_plant_footprint_rest of the
+  // plant's component (a fraction): then the other foot is another
+  // component, or hidden in the footprint when there is none (no say). Not
+  // when the other ankle was above the floor slab (a foot raised over the
+  // stance foot). false = such a component is left to the mapping.
+  bool foot_plant_footprint = true;
+  double foot_plant_footprint_rest = 0.125;
 
   // Loss of track and re-initialisation.
   int min_voxels = 200;  // fewer carved voxels: nobody there (state lost / init)
@@ -549,15 +561,16 @@ struct PoseResult {
   int head_iterations = 0;
   int torso_iterations = 0;
   int active_voxels = 0;
-  bool legs_split = false;     // the legs came from their two components below the crotch
-  bool legs_reset = false;     // the legs were found again from the feet (leg_reset_ratio)
-  int legs_folded = 0;         // legs placed by the folded-leg search (folded_leg_fit)
-  bool feet_planted = false;   // floor components went to planted feet (foot_plant_frames)
-  bool warm_init = false;      // initialised again with the measured body (warm_reinit)
-  bool arm_swap = false;       // the hands' sides were swapped by the arms' hull evidence
-  bool width_heading = false;  // D_b2f from the chest's widths (torso_width_heading)
-  bool face_centroid = false;  // the face's D_b2f from its centroid: its shell faces along the
-                               // head axis (face_normal_min_tilt)
+  bool legs_split = false;      // the legs came from their two components below the crotch
+  bool legs_reset = false;      // the legs were found again from the feet (leg_reset_ratio)
+  int legs_folded = 0;          // legs placed by the folded-leg search (folded_leg_fit)
+  bool feet_planted = false;    // floor components went to planted feet (foot_plant_frames)
+  bool feet_footprint = false;  // ... one holding both split by a plant's footprint
+  bool warm_init = false;       // initialised again with the measured body (warm_reinit)
+  bool arm_swap = false;        // the hands' sides were swapped by the arms' hull evidence
+  bool width_heading = false;   // D_b2f from the chest's widths (torso_width_heading)
+  bool face_centroid = false;   // the face's D_b2f from its centroid: its shell faces along the
+                                // head axis (face_normal_min_tilt)
   // The torso set's width / depth variance ratio across its axis (D_b2f from
   // its depth axis when over torso_anisotropy), and D_b2f as the head gave it.
   double torso_spread = 0;
@@ -619,6 +632,8 @@ class Tracker {
     std::array<bool, 2> planted{};
     std::array<int, 2> still{};       // frames in a row the ankle moved less than foot_still_step
     std::array<int, 2> plant_size{};  // voxels of the plant's floor component when first held
+    // Its floor columns (grid index modulo nx ny), sorted (foot_plant_footprint).
+    std::array<std::vector<std::uint32_t>, 2> plant_cells;
   };
 
   bool load(const TrackerInput& in, PoseResult& out);
@@ -636,6 +651,9 @@ class Tracker {
   bool fit_hands(bool init, PoseResult& out);
   void fit_shoulders();
   [[nodiscard]] Eigen::Vector3d hip_prior(bool right) const;
+  // Whether floor column col (grid index modulo nx ny) lies in side's plant
+  // footprint or next to it (foot_plant_footprint).
+  [[nodiscard]] bool in_footprint(int side, std::uint32_t col) const;
   [[nodiscard]] bool legs_lost() const;
   // score_out: the best candidate's arm_score (limb voxels hit).
   Eigen::Vector3d elbow_on_circle(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& hand,
@@ -657,8 +675,9 @@ class Tracker {
   bool fit_legs(bool init, PoseResult& out);
   bool split_legs_below_crotch(const Point3f (&seg)[4][2]);
   // The floor components about the planted feet go to those feet
-  // (foot_plant_frames); true when any did. Drops plants no component holds.
-  bool split_feet_at_plants();
+  // (foot_plant_frames); true when any did, *by_footprint when one holding
+  // both feet was split by a plant's footprint. Drops plants no component holds.
+  bool split_feet_at_plants(bool* by_footprint);
   // Counts the feet's still frames and plants or drops them (end of fit_legs).
   void update_plants();
   // Active voxels farther than cut from B along D_t2d (positions in set_c_),

@@ -106,6 +106,8 @@ constexpr Named kFields[] = {
     {"face_normal_min_tilt", &TrackerOptions::face_normal_min_tilt},
     {"warm_reinit_below", &TrackerOptions::warm_reinit_below},
     {"warm_reinit_above", &TrackerOptions::warm_reinit_above},
+    {"foot_plant_footprint", &TrackerOptions::foot_plant_footprint},
+    {"foot_plant_footprint_rest", &TrackerOptions::foot_plant_footprint_rest},
     {"warm_init_leg_components", &TrackerOptions::warm_init_leg_components},
     {"warm_init_leg_reach", &TrackerOptions::warm_init_leg_reach},
     {"warm_init_folded_fit", &TrackerOptions::warm_init_folded_fit},

@@ -38,14 +38,14 @@ std::string tracker_log_line(int frame, const PoseFrame* p) {
   };
   return fmt::format(
       R"({{"frame":{},"state":"{}","reason":"{}","hands":"{}","b2f":{},"l2r":{},)"
-      R"("facing_fix":{},"width_heading":{},"torso_spread":{:.3f},"face_b2f":{},"face_centroid":{},"arm_swap":{},"legs_split":{},"legs_reset":{},"legs_folded":{},"feet_planted":{},"warm_init":{},"head_it":{},"torso_it":{},"active":{},)"
+      R"("facing_fix":{},"width_heading":{},"torso_spread":{:.3f},"face_b2f":{},"face_centroid":{},"arm_swap":{},"legs_split":{},"legs_reset":{},"legs_folded":{},"feet_planted":{},"feet_footprint":{},"warm_init":{},"head_it":{},"torso_it":{},"active":{},)"
       R"("stature":{:.4f},"shoulder_half":{:.4f},"shoulder_drop":{:.4f},"arm":{:.4f},"hand_to_elbow":{:.4f},"thigh":{:.4f},"calf":{:.4f},"pelvis_drop":{:.4f},"crotch_drop":{:.4f}}})",
       frame, to_string(r.state), r.reason, to_string(r.hands), v3(r.back_to_front),
       v3(r.left_to_right), r.facing_fix, r.width_heading, r.torso_spread, v3(r.face_b2f),
       r.face_centroid, r.arm_swap, r.legs_split, r.legs_reset, r.legs_folded, r.feet_planted,
-      r.warm_init, r.head_iterations, r.torso_iterations, r.active_voxels, r.body.stature,
-      r.body.shoulder_half_width, r.body.shoulder_drop, r.body.arm, r.body.hand_to_elbow,
-      r.body.thigh, r.body.calf, r.body.pelvis_drop, r.body.crotch_drop);
+      r.feet_footprint, r.warm_init, r.head_iterations, r.torso_iterations, r.active_voxels,
+      r.body.stature, r.body.shoulder_half_width, r.body.shoulder_drop, r.body.arm,
+      r.body.hand_to_elbow, r.body.thigh, r.body.calf, r.body.pelvis_drop, r.body.crotch_drop);
 }
 
 std::ofstream open_out(const std::filesystem::path& p) {

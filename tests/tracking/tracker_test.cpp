@@ -1893,7 +1893,8 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.face_normal_min_tilt = -0.1; },
                    +[](TrackerOptions& x) { x.face_normal_min_tilt = 2; },
                    +[](TrackerOptions& x) { x.warm_reinit_below = 0.5; },
-                   +[](TrackerOptions& x) { x.warm_reinit_above = -0.01; }}) {
+                   +[](TrackerOptions& x) { x.warm_reinit_above = -0.01; },
+                   +[](TrackerOptions& x) { x.foot_plant_footprint_rest = 1.5; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
@@ -2552,6 +2553,86 @@ TEST(PickBySpread, TakesTheCandidateNearestTheSpreadByAMargin) {
   // 38 against 44 degrees: 6 apart, under the 10 asked: neither.
   EXPECT_FALSE(pick_by_spread(axes, 93 * kDeg, 10 * kDeg, &th));
   EXPECT_FALSE(pick_by_spread(std::vector<double>{49 * kDeg}, 40 * kDeg, 0.17, &th));
+}
+
+}  // namespace
+}  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+TEST(Tracker, SplitsTheFeetByTheStanceFootsFootprintWhenTheSwingingFootPassesIt) {
+  // Walking forward (+x), two steps of S: the stance foot stays where it
+  // was put while the hips pass over it; the swinging foot goes from S / 2
+  // behind the hips to S / 2 ahead of them with the knee bent, the feet
+  // about a foot's width apart across, so their floor components merge as
+  // it passes. The thighs are not split below the crotch (not measured),
+  // so the floor components decide. The puppet's feet part cleanly either
+  // way (daz/05_14, whose didn't, is the measured case); this checks that
+  // the footprint is what splits them and that its split is right.
+  const GridSpec g = GridSpec::default_volume(128);
+  constexpr double kH = 1.75;
+  constexpr double kStep = 0.5;
+  constexpr int kSwing = 16;  // frames a step
+  constexpr int kStill = 8;
+  // The hip flexion that puts the ankle dx ahead of the hip with the knee
+  // bent by knee (the puppet's thigh 0.25 h, calf 0.29 h).
+  const auto flexion_for = [&](double dx, double knee) {
+    double lo = -1.2;
+    double hi = 1.2;
+    for (int it = 0; it < 40; ++it) {
+      const double m = (lo + hi) / 2;
+      (0.25 * kH * std::sin(m) + 0.29 * kH * std::sin(m - knee) < dx ? lo : hi) = m;
+    }
+    return (lo + hi) / 2;
+  };
+  const auto script = [&](int i) {
+    PuppetParams p;
+    p.hip_abduction = {-0.07, -0.07};
+    const int k = std::max(0, i - kStill);
+    const int step = std::min(k / kSwing, 1);
+    const double u = std::min(1.0, static_cast<double>(k - step * kSwing) / kSwing);
+    const double x0 = -0.45 + kStep * step;  // the hips at the step's start
+    const double x = x0 + kStep * u;
+    // Step 0 swings the right leg (the left foot planted ahead at x0 + S / 2).
+    const std::size_t swing = step % 2 == 0 ? 1 : 0;
+    const std::size_t stance = 1 - swing;
+    p.position = {x, 0};
+    p.hip_flexion[stance] = flexion_for(x0 + kStep / 2 - x, 0);
+    p.knee_flexion[swing] = 0.6 * std::sin(kPi * u);
+    p.hip_flexion[swing] = flexion_for(kStep * (u - 0.5), p.knee_flexion[swing]);
+    return p;
+  };
+  const auto walk = [&](bool footprint, int* split, int* bad_split) {
+    TrackerOptions o = fixed_legs();
+    o.measure_crotch = false;
+    o.foot_plant_footprint = footprint;
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(tracker, g, kStill + 2 * kSwing, script, &truth);
+    int bad = 0;
+    *split = *bad_split = 0;
+    for (std::size_t i = kStill; i < rs.size(); ++i) {
+      EXPECT_EQ(rs[i].state, TrackState::kTracking) << describe(rs[i], truth[i]);
+      const int n = legs_off(rs[i], truth[i]);
+      bad += n;
+      if (rs[i].feet_footprint) {
+        ++*split;
+        *bad_split += n;
+      }
+    }
+    return bad;
+  };
+  int split = 0;
+  int bad_split = 0;
+  // Every knee and foot within 10 cm, on the 10 or so frames the feet
+  // merge too, and those frames split by the footprint.
+  EXPECT_EQ(walk(true, &split, &bad_split), 0);
+  EXPECT_GE(split, 8);
+  EXPECT_EQ(bad_split, 0);
+  // Off: never.
+  EXPECT_EQ(walk(false, &split, &bad_split), 0);
+  EXPECT_EQ(split, 0);
 }
 
 }  // namespace
