@@ -163,6 +163,8 @@ void TrackerOptions::check() const {
   require(second_body_ratio >= 0 && second_body_ratio <= 1, "second_body_ratio",
           "must be in [0, 1] (of the largest body's voxels; 0 = off)");
   require(foot_plant_rise >= 0, "foot_plant_rise", "must be >= 0 m");
+  require(hand_head_clearance >= 1 && hand_head_clearance <= 3, "hand_head_clearance",
+          "must be in [1, 3] (times R_head)");
   require(foot_plant_footprint_rest >= 0 && foot_plant_footprint_rest <= 1,
           "foot_plant_footprint_rest", "must be in [0, 1] (fraction of the plant's component)");
   require(foot_plant_radius > 0 && foot_plant_radius < 0.5, "foot_plant_radius",
@@ -1268,13 +1270,15 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
   hand_skin_.clear();  // skin positions of the candidates
   const Point3f hcf = cur_.head_centre.cast<float>();
   const auto head2 = static_cast<float>(body_.head_radius * body_.head_radius);
+  const auto clear2 =
+      static_cast<float>(options_.hand_head_clearance * options_.hand_head_clearance) * head2;
   for (std::size_t c = 0; c < comps_.count(); ++c) {
     if (static_cast<int>(c) == face_comp_) continue;
     if (options_.hands_outside_head) {
       Point3f cs = Point3f::Zero();
       for (std::uint32_t m : comps_.component(c)) cs += skin_pts_[m];
       cs /= static_cast<float>(comps_.size(c));
-      if ((cs - hcf).squaredNorm() < head2) continue;
+      if ((cs - hcf).squaredNorm() < clear2) continue;
     }
     for (std::uint32_t m : comps_.component(c)) {
       if ((skin_pts_[m] - bf).squaredNorm() <= reach2) hand_skin_.push_back(m);

@@ -168,8 +168,12 @@ struct TrackerOptions {
   // measured over the same frames (scored at half widths 0.05-0.17 L and
   // read at the measured one). Off: arm_ratio and hand_to_elbow_ratio.
   // Skin components centred inside the head sphere are pieces of the face
-  // (split by visibility), not hands.
+  // (split by visibility), not hands ...
   bool hands_outside_head = true;
+  // ... the sphere's radius taken this many times R_head: the chin and the
+  // neck below the face, cut from it by their shading, lie 1.0-1.3 R_head
+  // from the sphere's centre.
+  double hand_head_clearance = 1.3;
   bool measure_arms = true;
   bool measure_arms_colliding = true;  // also on frames whose two forearms touch
 

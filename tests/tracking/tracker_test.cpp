@@ -452,8 +452,11 @@ TEST(Tracker, FollowsJoinedHands) {
 // The left arm rises sideways while the right hand is gloved for a third of
 // a second (frames 10-19); with face_piece, a separate piece of skin lies
 // inside the head meanwhile (as a face split by visibility leaves).
+// face_piece: 2 x 2 x 2 skin voxels at piece from the neck joint while the
+// right hand is hidden (by default behind the head's centre, apart from the face).
 std::vector<PoseResult> run_hidden_hand(const TrackerOptions& o, bool face_piece,
-                                        std::vector<BodyPose>& truth) {
+                                        std::vector<BodyPose>& truth,
+                                        const Eigen::Vector3d& piece = {-0.05, 0, 0.05}) {
   const GridSpec g = GridSpec::default_volume(128);
   Tracker tracker(o);
   std::vector<PoseResult> rs;
@@ -467,9 +470,7 @@ std::vector<PoseResult> run_hidden_hand(const TrackerOptions& o, bool face_piece
     const BodyPose pose = puppet_pose(p);
     voxelise_body(pose, g, f.sets, vox);
     if (face_piece && hidden) {
-      // 2 x 2 x 2 skin voxels behind the head's centre, apart from the face.
-      const Eigen::Vector3d c = pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] +
-                                Eigen::Vector3d(-0.05, 0, 0.05);
+      const Eigen::Vector3d c = pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] + piece;
       Eigen::Vector3i v;
       EXPECT_TRUE(g.locate(c, &v));
       for (int k = 0; k < 8; ++k) {
@@ -552,6 +553,30 @@ TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
   o.hands_outside_head = false;
   std::vector<BodyPose> truth_off;
   const auto ro = run_hidden_hand(o, true, truth_off);
+  EXPECT_GT(joint_error(ro[15], truth_off[15], idx(Joint::kHandR)), 0.2);
+}
+
+TEST(Tracker, DoesNotTakeASkinPieceJustBelowTheHeadForAHand) {
+  // The piece at the nape, 0.12 m from the puppet's head centre (0.032 h
+  // above the neck joint): about 1.1 R_head (L / 16) from the fitted head
+  // sphere's centre, outside it, inside hand_head_clearance of it (as
+  // mb/05_02's chin, cut from the face by its shading).
+  const Eigen::Vector3d nape(-0.05, 0, -0.055);
+  std::vector<BodyPose> truth;
+  const auto rs = run_hidden_hand({}, true, truth, nape);
+  EXPECT_EQ(rs[15].hands, HandsCase::kOne);
+  for (int i = 10; i < 20; ++i) {
+    EXPECT_LT(joint_error(rs[static_cast<std::size_t>(i)], truth[static_cast<std::size_t>(i)],
+                          idx(Joint::kHandR)),
+              0.1)
+        << "frame " << i;
+  }
+  // With the head sphere's own radius the piece is the second hand.
+  TrackerOptions o;
+  o.hand_head_clearance = 1;
+  std::vector<BodyPose> truth_off;
+  const auto ro = run_hidden_hand(o, true, truth_off, nape);
+  EXPECT_EQ(ro[15].hands, HandsCase::kTwoDistinct);
   EXPECT_GT(joint_error(ro[15], truth_off[15], idx(Joint::kHandR)), 0.2);
 }
 
@@ -1894,7 +1919,8 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.face_normal_min_tilt = 2; },
                    +[](TrackerOptions& x) { x.warm_reinit_below = 0.5; },
                    +[](TrackerOptions& x) { x.warm_reinit_above = -0.01; },
-                   +[](TrackerOptions& x) { x.foot_plant_footprint_rest = 1.5; }}) {
+                   +[](TrackerOptions& x) { x.foot_plant_footprint_rest = 1.5; },
+                   +[](TrackerOptions& x) { x.hand_head_clearance = 0.9; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
