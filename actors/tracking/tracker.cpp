@@ -1479,11 +1479,32 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
     }
     const Vec3 h = hand_centre(0);
     // A warm initialisation has no previous hands to tell a joined pair
-    // from one hand seen: its one blob is taken as both hands.
-    const bool joined = init || (hand_distance(0, phl) < options_.join_distance &&
-                                 hand_distance(0, phr) < options_.join_distance);
+    // from one hand seen: its one blob is taken as both hands, unless one
+    // shoulder cannot reach it (init_one_hand_side): then it is the other
+    // side's hand, and the hand not seen hangs from its shoulder, carried
+    // as a hand lost from sight is (max_carry_frames).
+    int init_side = 0;  // +1 the blob is the right hand, -1 the left, 0 both
+    if (init && options_.init_one_hand_side) {
+      const double off_r = beyond_reach(h, true);
+      const double off_l = beyond_reach(h, false);
+      if (off_r > 0 && off_l == 0) init_side = -1;
+      if (off_l > 0 && off_r == 0) init_side = 1;
+    }
+    const bool joined =
+        (init && init_side == 0) || (!init && hand_distance(0, phl) < options_.join_distance &&
+                                     hand_distance(0, phr) < options_.join_distance);
     forearm_set(h, set_b_);
-    if (joined) {
+    if (init_side != 0) {
+      const bool right = init_side > 0;
+      (right ? hr : hl) = h;
+      (right ? er : el) = elbow_from(set_b_, h);
+      (right ? seen_r : seen_l) = true;
+      const double half = right ? -body_.shoulder_half_width : body_.shoulder_half_width;
+      const Vec3 s = cur_.b + cur_.t2d * body_.shoulder_drop + cur_.l2r * half;
+      (right ? el : er) = s + cur_.t2d * body_.arm;
+      (right ? hl : hr) = s + cur_.t2d * (body_.arm + body_.hand_to_elbow);
+      out.hands = HandsCase::kOne;
+    } else if (joined) {
       hl = hr = h;
       // Split by the plane through the hands orthogonal to [E_r, E_l]
       // (to D_l2r at a warm initialisation).

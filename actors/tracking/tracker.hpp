@@ -356,6 +356,11 @@ struct TrackerOptions {
   // check and the reach test above catch the lost assignments this guarded).
   double cross_ratio = 0;
   double join_distance = 0.12;  // m: both previous hands this close to one blob = joined hands
+  // A warm initialisation's one skin blob beyond the reach of one shoulder
+  // (reach_slack) is the other side's hand, not both hands joined; the hand
+  // not seen hangs from its shoulder, carried (max_carry_frames) until seen.
+  // false = both.
+  bool init_one_hand_side = true;
   // Two hands' sides by continuity compare them with the previous hands
   // moved on by this fraction of their last frame's motion (0 = the
   // previous hands).

@@ -76,6 +76,7 @@ constexpr Named kFields[] = {
     {"arm_swap_margin", &TrackerOptions::arm_swap_margin},
     {"hands_outside_head", &TrackerOptions::hands_outside_head},
     {"hand_head_clearance", &TrackerOptions::hand_head_clearance},
+    {"init_one_hand_side", &TrackerOptions::init_one_hand_side},
     {"measure_arms", &TrackerOptions::measure_arms},
     {"shoulder_depth_centre", &TrackerOptions::shoulder_depth_centre},
     {"crotch_max_ratio", &TrackerOptions::crotch_max_ratio},

@@ -2663,3 +2663,61 @@ TEST(Tracker, SplitsTheFeetByTheStanceFootsFootprintWhenTheSwingingFootPassesIt)
 
 }  // namespace
 }  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+TEST(Tracker, TakesAOneSidedBlobAtAWarmInitialisationForOneHand) {
+  // A body measured standing, handed to a fresh tracker whose performer
+  // holds the left arm out sideways with the right hand gloved (no skin)
+  // for the first 5 frames: one skin blob, out of the right shoulder's reach.
+  const GridSpec g = GridSpec::default_volume(128);
+  Tracker measuring(fixed_legs());
+  const auto rm = run(measuring, g, 25, [](int) { return PuppetParams{}; });
+  ASSERT_EQ(rm.back().state, TrackState::kTracking) << rm.back().reason;
+  const auto script = [](int) {
+    PuppetParams p;
+    p.arm_abduction = {1.2, 0.2};
+    return p;
+  };
+  const auto start = [&](bool one_side, std::vector<BodyPose>& truth) {
+    TrackerOptions o = fixed_legs();
+    o.init_one_hand_side = one_side;
+    Tracker known(o);
+    known.set_known_body(rm.back().body);
+    std::vector<PoseResult> rs;
+    Frame f;
+    for (int i = 0; i < 10; ++i) {
+      const BodyPose pose = puppet_pose(script(i));
+      VoxeliseOptions vox;
+      vox.skin_hand_r = i >= 5;
+      voxelise_body(pose, g, f.sets, vox);
+      rs.push_back(known.update(f.input(g, i)));
+      truth.push_back(pose);
+    }
+    return rs;
+  };
+  std::vector<BodyPose> truth;
+  const auto rs = start(true, truth);
+  ASSERT_EQ(rs.front().state, TrackState::kTracking) << rs.front().reason;
+  EXPECT_TRUE(rs.front().warm_init);
+  EXPECT_EQ(rs.front().hands, HandsCase::kOne);
+  const auto hand_r = static_cast<std::size_t>(idx(Joint::kHandR));
+  EXPECT_LT(joint_error(rs.front(), truth.front(), idx(Joint::kHandL)), 0.05);
+  EXPECT_TRUE(rs.front().tracked[hand_r]);
+  // The hidden hand hangs from its shoulder, carried (flagged tracked for
+  // max_carry_frames) until seen.
+  EXPECT_LT(joint_error(rs.front(), truth.front(), idx(Joint::kHandR)), 0.2)
+      << describe(rs.front(), truth.front());
+  EXPECT_TRUE(rs.back().tracked[hand_r]);
+  EXPECT_LT(joint_error(rs.back(), truth.back(), idx(Joint::kHandR)), 0.05);
+  // Off: both hands at the blob.
+  std::vector<BodyPose> truth_off;
+  const auto ro = start(false, truth_off);
+  ASSERT_EQ(ro.front().state, TrackState::kTracking) << ro.front().reason;
+  EXPECT_EQ(ro.front().hands, HandsCase::kJoined);
+  EXPECT_GT(joint_error(ro.front(), truth_off.front(), idx(Joint::kHandR)), 0.4);
+}
+
+}  // namespace
+}  // namespace hullcap
