@@ -2721,3 +2721,46 @@ TEST(Tracker, TakesAOneSidedBlobAtAWarmInitialisationForOneHand) {
 
 }  // namespace
 }  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+TEST(Tracker, SwapsTheHandsWhenTheArmsSayTheyHangFromTheOtherShoulders) {
+  // Both arms raised forward over the head, the forearms bent in so the
+  // hands meet above it: continuity cannot tell them apart there, and they
+  // come out crossed. The elbow circles of the swapped assignment hold the
+  // arms' voxels (arm_swap_margin) and swap them back.
+  const GridSpec g = GridSpec::default_volume(128);
+  const auto raise = [&](const TrackerOptions& o, int* swaps) {
+    Tracker tracker(o);
+    std::vector<BodyPose> truth;
+    const auto rs = run(
+        tracker, g, 40,
+        [](int i) {
+          PuppetParams p;
+          p.arm_flexion = {ramp(i, 5, 30, 0.0, 2.6), ramp(i, 5, 30, 0.0, 2.6)};
+          p.arm_abduction = {0.1, 0.1};
+          p.elbow_flexion = {1.0, 1.0};
+          return p;
+        },
+        &truth);
+    int off = 0;
+    *swaps = 0;
+    for (std::size_t i = 0; i < rs.size(); ++i) {
+      *swaps += rs[i].arm_swap ? 1 : 0;
+      off += joint_error(rs[i], truth[i], idx(Joint::kHandL)) > 0.1 ? 1 : 0;
+    }
+    return off;
+  };
+  int swaps = 0;
+  EXPECT_EQ(raise(fixed_legs(), &swaps), 0);
+  EXPECT_GE(swaps, 1);
+  TrackerOptions o = fixed_legs();
+  // Off: the left hand is off for the rest of the raise.
+  o.arm_swap_margin = 0;
+  EXPECT_GE(raise(o, &swaps), 15);
+  EXPECT_EQ(swaps, 0);
+}
+
+}  // namespace
+}  // namespace hullcap
