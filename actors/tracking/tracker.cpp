@@ -163,6 +163,12 @@ void TrackerOptions::check() const {
   require(second_body_ratio >= 0 && second_body_ratio <= 1, "second_body_ratio",
           "must be in [0, 1] (of the largest body's voxels; 0 = off)");
   require(foot_plant_rise >= 0, "foot_plant_rise", "must be >= 0 m");
+  require(face_normal_min_share >= 0 && face_normal_min_share <= 1, "face_normal_min_share",
+          "must be in [0, 1] (of the last frame's face voxels)");
+  require(face_normal_share_decay >= 0 && face_normal_share_decay < 1, "face_normal_share_decay",
+          "must be in [0, 1) (a frame)");
+  require(face_normal_exit_tilt >= 0 && face_normal_exit_tilt <= 1.5707963267948966,
+          "face_normal_exit_tilt", "must be in [0, pi/2] rad");
   require(hand_head_clearance >= 1 && hand_head_clearance <= 3, "hand_head_clearance",
           "must be in [1, 3] (times R_head)");
   require(foot_plant_footprint_rest >= 0 && foot_plant_footprint_rest <= 1,
@@ -734,8 +740,16 @@ Eigen::Vector3d Tracker::face_direction(const Vec3& face_c, const Vec3& head_c, 
   // A face looking down (or up) has its shell's normal along the head axis:
   // what lies across the axis is noise, and the centroid's offset is the
   // better direction.
-  if (options_.face_normal_min_tilt > 0 &&
-      std::abs(fi.axes.col(2).dot(axis)) > std::cos(options_.face_normal_min_tilt)) {
+  const double tilt = !init && prev_.face_centroid
+                          ? std::max(options_.face_normal_min_tilt, options_.face_normal_exit_tilt)
+                          : options_.face_normal_min_tilt;
+  const bool shrunk = !init && options_.face_normal_min_share > 0 &&
+                      static_cast<double>(new_face_all_.size()) <
+                          options_.face_normal_min_share * prev_.face_voxels;
+  // A face much smaller than the last frame's (half hidden, turned away):
+  // neither its shell's normal nor its centroid says much; the heading holds.
+  if (shrunk) return orthogonal_unit(ref, axis, paper);
+  if (options_.face_normal_min_tilt > 0 && std::abs(fi.axes.col(2).dot(axis)) > std::cos(tilt)) {
     *from_centroid = true;
     return paper;
   }
@@ -924,6 +938,12 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   cur_.face_offset = face_c - c;
   cur_.b2f =
       face_direction(face_c, c, axis, init ? Vec3(face_c - c) : prev_.b2f, &out.face_centroid);
+  cur_.face_centroid = out.face_centroid;
+  // The face's size to compare the next with: this frame's, or the last
+  // one's shrunk by face_normal_share_decay when this one is smaller (a face
+  // that stays small becomes the reference in a few frames).
+  cur_.face_voxels = std::max(static_cast<double>(new_face_all_.size()),
+                              options_.face_normal_share_decay * prev_.face_voxels);
   deactivate(set_a_);
   return true;
 }

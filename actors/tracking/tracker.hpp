@@ -241,6 +241,19 @@ struct TrackerOptions {
   // looking down at the floor: its normal's part across the axis is noise;
   // 0 = always the normal).
   double face_normal_min_tilt = 0.5;
+  // ... and once it did, until the normal lies this far from the axis (rad;
+  // a face looking down wavers across face_normal_min_tilt from frame to
+  // frame, and the normal's direction on the frames just outside it is still
+  // noise). Not less than face_normal_min_tilt.
+  double face_normal_exit_tilt = 0.8;
+  // A face showing fewer skin voxels than this share of the last frames'
+  // (a face half hidden or turning away: its small shell's normal and its
+  // centroid both swing) holds the heading; the reference is the last
+  // frame's face, or the one before it times face_normal_share_decay when
+  // that is larger, so a face that stays small is the reference within a
+  // few frames. 0 = off.
+  double face_normal_min_share = 0.6;
+  double face_normal_share_decay = 0.85;
   // While tracking, the face shell's normal takes its sign from the face
   // centroid's side of the head centre when that lies farther than this
   // (head radii) along it, else from the previous direction (which a fast
@@ -636,6 +649,8 @@ class Tracker {
     Eigen::Vector3d width_pending = Eigen::Vector3d::Zero();
     int width_pending_n = 0;
     Eigen::Vector3d face_offset = Eigen::Vector3d::Zero();  // face centroid - head centre
+    bool face_centroid = false;  // D_b2f from the face's centroid (face_normal_min_tilt)
+    double face_voxels = 0;      // the face's reference size, voxels (face_normal_min_share)
     // Planted feet (foot_plant_frames), left and right.
     std::array<Eigen::Vector3d, 2> plant{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
     std::array<bool, 2> planted{};

@@ -1920,7 +1920,10 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.warm_reinit_below = 0.5; },
                    +[](TrackerOptions& x) { x.warm_reinit_above = -0.01; },
                    +[](TrackerOptions& x) { x.foot_plant_footprint_rest = 1.5; },
-                   +[](TrackerOptions& x) { x.hand_head_clearance = 0.9; }}) {
+                   +[](TrackerOptions& x) { x.hand_head_clearance = 0.9; },
+                   +[](TrackerOptions& x) { x.face_normal_exit_tilt = 2; },
+                   +[](TrackerOptions& x) { x.face_normal_min_share = 1.5; },
+                   +[](TrackerOptions& x) { x.face_normal_share_decay = 1; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
@@ -2760,6 +2763,60 @@ TEST(Tracker, SwapsTheHandsWhenTheArmsSayTheyHangFromTheOtherShoulders) {
   o.arm_swap_margin = 0;
   EXPECT_GE(raise(o, &swaps), 15);
   EXPECT_EQ(swaps, 0);
+}
+
+}  // namespace
+}  // namespace hullcap
+
+namespace hullcap {
+namespace {
+
+TEST(Tracker, HoldsTheHeadingWhileTheFaceIsHalfHidden) {
+  // The body turns 0.6 rad (1.2 degrees a frame); on frames 25 and 26 the
+  // left half of the face shows no skin (a hand before it, the studio's
+  // small faces on biovision/10_01): the half shell's normal and centroid
+  // both lean towards the right half, 0.7 rad off. A face under
+  // face_normal_min_share of the last frames' holds the heading instead, for
+  // the few frames face_normal_share_decay gives. (The torso's depth axis
+  // is off, as above.)
+  const GridSpec g = GridSpec::default_volume(128);
+  constexpr double kH = 1.75;
+  const auto yaw_at = [](int i) { return ramp(i, 10, 40, 0.0, 0.6); };
+  const auto turn = [&](const TrackerOptions& o) {
+    Tracker tracker(o);
+    Frame f;
+    double worst = 0;
+    for (int i = 0; i < 45; ++i) {
+      PuppetParams p;
+      p.yaw = yaw_at(i);
+      const BodyPose pose = puppet_pose(p);
+      voxelise_body(pose, g, f.sets);
+      if (i == 25 || i == 26) {
+        const Eigen::Vector3d head = pose.joints[static_cast<std::size_t>(idx(Joint::kNeck))] +
+                                     Eigen::Vector3d(0, 0, 0.032 * kH);
+        const Eigen::Vector3d left(-std::sin(p.yaw), std::cos(p.yaw), 0);
+        std::erase_if(f.sets.skin, [&](std::uint32_t id) {
+          const Eigen::Vector3i v = g.coords(id);
+          const Eigen::Vector3d q = g.centre(v.x(), v.y(), v.z()) - head;
+          return q.norm() < 0.15 && q.dot(left) > 0;
+        });
+      }
+      const PoseResult r = tracker.update(f.input(g, i));
+      EXPECT_EQ(r.state, TrackState::kTracking) << "frame " << i << ": " << r.reason;
+      if (i < 25 || i > 30) continue;
+      const Eigen::Vector2d truth(std::cos(p.yaw), std::sin(p.yaw));
+      const Eigen::Vector2d est = r.back_to_front.head<2>().normalized();
+      worst = std::max(worst, std::acos(std::clamp(truth.dot(est), -1.0, 1.0)));
+    }
+    return worst;
+  };
+  TrackerOptions o;
+  o.torso_depth_axis = false;
+  const double held = turn(o);
+  o.face_normal_min_share = 0;
+  const double swung = turn(o);
+  EXPECT_LT(held, 0.1);
+  EXPECT_GT(swung, 0.5);
 }
 
 }  // namespace
