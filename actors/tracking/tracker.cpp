@@ -941,9 +941,11 @@ bool Tracker::fit_head(bool init, PoseResult& out) {
   cur_.face_centroid = out.face_centroid;
   // The face's size to compare the next with: this frame's, or the last
   // one's shrunk by face_normal_share_decay when this one is smaller (a face
-  // that stays small becomes the reference in a few frames).
-  cur_.face_voxels = std::max(static_cast<double>(new_face_all_.size()),
-                              options_.face_normal_share_decay * prev_.face_voxels);
+  // that stays small becomes the reference in a few frames); at an
+  // initialisation this frame's (the last track's face may be someone else's).
+  const auto face_n = static_cast<double>(new_face_all_.size());
+  cur_.face_voxels =
+      init ? face_n : std::max(face_n, options_.face_normal_share_decay * prev_.face_voxels);
   deactivate(set_a_);
   return true;
 }
