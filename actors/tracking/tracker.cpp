@@ -167,7 +167,7 @@ void TrackerOptions::check() const {
           "must be in [0, 1] (of the last frame's face voxels)");
   require(face_normal_share_decay >= 0 && face_normal_share_decay < 1, "face_normal_share_decay",
           "must be in [0, 1) (a frame)");
-  require(face_normal_exit_tilt >= 0 && face_normal_exit_tilt <= 1.5707963267948966,
+  require(face_normal_exit_tilt >= 0 && face_normal_exit_tilt <= std::numbers::pi / 2,
           "face_normal_exit_tilt", "must be in [0, pi/2] rad");
   require(hand_head_clearance >= 1 && hand_head_clearance <= 3, "hand_head_clearance",
           "must be in [1, 3] (times R_head)");
@@ -1378,10 +1378,12 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
   // How far (m) a hand lies beyond the reach of the shoulder of one side,
   // the shoulder taken at its anthropometric place on this frame's torso.
   const double reach = body_.arm + body_.hand_to_elbow;
-  auto beyond_reach = [&](const Vec3& h, bool right) {
+  auto shoulder_at = [&](bool right) -> Vec3 {
     const double half = body_.shoulder_half_width;
-    const Vec3 s = cur_.b + cur_.t2d * body_.shoulder_drop + cur_.l2r * (right ? half : -half);
-    return std::max(0.0, (h - s).norm() - options_.reach_slack * reach - 0.05);
+    return cur_.b + cur_.t2d * body_.shoulder_drop + cur_.l2r * (right ? half : -half);
+  };
+  auto beyond_reach = [&](const Vec3& h, bool right) {
+    return std::max(0.0, (h - shoulder_at(right)).norm() - options_.reach_slack * reach - 0.05);
   };
   Vec3& hl = J(cur_.j, Joint::kHandL);
   Vec3& hr = J(cur_.j, Joint::kHandR);
@@ -1521,8 +1523,7 @@ bool Tracker::fit_hands(bool init, PoseResult& out) {
       (right ? hr : hl) = h;
       (right ? er : el) = elbow_from(set_b_, h);
       (right ? seen_r : seen_l) = true;
-      const double half = right ? -body_.shoulder_half_width : body_.shoulder_half_width;
-      const Vec3 s = cur_.b + cur_.t2d * body_.shoulder_drop + cur_.l2r * half;
+      const Vec3 s = shoulder_at(!right);
       (right ? el : er) = s + cur_.t2d * body_.arm;
       (right ? hl : hr) = s + cur_.t2d * (body_.arm + body_.hand_to_elbow);
       out.hands = HandsCase::kOne;
@@ -2187,7 +2188,7 @@ bool Tracker::split_feet_at_plants(bool* by_footprint) {
       }
       const auto comp = feet.component(c);
       const auto outside = [&](std::uint32_t m) {
-        return !in_footprint(side, ids_[set_c_[m]] % cols);
+        return !std::binary_search(cells.begin(), cells.end(), ids_[set_c_[m]] % cols);
       };
       const auto rest = std::count_if(comp.begin(), comp.end(), outside);
       if (static_cast<double>(rest) >= options_.foot_plant_footprint_rest * n) {
@@ -2208,9 +2209,22 @@ bool Tracker::split_feet_at_plants(bool* by_footprint) {
       if (!other) return false;
     }
     if (n == 0) {
+      // The footprint: the component's floor columns and those next to
+      // them across the floor, kept while the plant is held.
       n = static_cast<int>(feet.size(c));
       cells.clear();
-      for (std::uint32_t m : feet.component(c)) cells.push_back(ids_[set_c_[m]] % cols);
+      const auto nx = static_cast<std::uint32_t>(grid_.nx);
+      const auto ny = static_cast<std::uint32_t>(grid_.ny);
+      for (std::uint32_t m : feet.component(c)) {
+        const std::uint32_t col = ids_[set_c_[m]] % cols;
+        const std::uint32_t x = col % nx;
+        const std::uint32_t y = col / nx;
+        for (std::uint32_t yy = y > 0 ? y - 1 : 0; yy <= std::min(y + 1, ny - 1); ++yy) {
+          for (std::uint32_t xx = x > 0 ? x - 1 : 0; xx <= std::min(x + 1, nx - 1); ++xx) {
+            cells.push_back(xx + nx * yy);
+          }
+        }
+      }
       std::sort(cells.begin(), cells.end());
       cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
     }
@@ -2235,21 +2249,6 @@ bool Tracker::split_feet_at_plants(bool* by_footprint) {
     }
   }
   return true;
-}
-
-bool Tracker::in_footprint(int side, std::uint32_t col) const {
-  // In the plant's footprint, or one column from it across the floor.
-  const auto& cells = cur_.plant_cells[static_cast<std::size_t>(side)];
-  const auto nx = static_cast<std::uint32_t>(grid_.nx);
-  const auto ny = static_cast<std::uint32_t>(grid_.ny);
-  const std::uint32_t x = col % nx;
-  const std::uint32_t y = col / nx;
-  for (std::uint32_t yy = y > 0 ? y - 1 : 0; yy <= std::min(y + 1, ny - 1); ++yy) {
-    for (std::uint32_t xx = x > 0 ? x - 1 : 0; xx <= std::min(x + 1, nx - 1); ++xx) {
-      if (std::binary_search(cells.begin(), cells.end(), xx + nx * yy)) return true;
-    }
-  }
-  return false;
 }
 
 void Tracker::update_plants() {

@@ -656,7 +656,8 @@ class Tracker {
     std::array<bool, 2> planted{};
     std::array<int, 2> still{};       // frames in a row the ankle moved less than foot_still_step
     std::array<int, 2> plant_size{};  // voxels of the plant's floor component when first held
-    // Its floor columns (grid index modulo nx ny), sorted (foot_plant_footprint).
+    // Its footprint (foot_plant_footprint): the floor columns (grid index
+    // modulo nx ny) of that component and those next to them, sorted.
     std::array<std::vector<std::uint32_t>, 2> plant_cells;
   };
 
@@ -675,9 +676,6 @@ class Tracker {
   bool fit_hands(bool init, PoseResult& out);
   void fit_shoulders();
   [[nodiscard]] Eigen::Vector3d hip_prior(bool right) const;
-  // Whether floor column col (grid index modulo nx ny) lies in side's plant
-  // footprint or next to it (foot_plant_footprint).
-  [[nodiscard]] bool in_footprint(int side, std::uint32_t col) const;
   [[nodiscard]] bool legs_lost() const;
   // score_out: the best candidate's arm_score (limb voxels hit).
   Eigen::Vector3d elbow_on_circle(const Eigen::Vector3d& shoulder, const Eigen::Vector3d& hand,

@@ -2664,12 +2664,6 @@ TEST(Tracker, SplitsTheFeetByTheStanceFootsFootprintWhenTheSwingingFootPassesIt)
   EXPECT_EQ(split, 0);
 }
 
-}  // namespace
-}  // namespace hullcap
-
-namespace hullcap {
-namespace {
-
 TEST(Tracker, TakesAOneSidedBlobAtAWarmInitialisationForOneHand) {
   // A body measured standing, handed to a fresh tracker whose performer
   // holds the left arm out sideways with the right hand gloved (no skin)
@@ -2722,12 +2716,6 @@ TEST(Tracker, TakesAOneSidedBlobAtAWarmInitialisationForOneHand) {
   EXPECT_GT(joint_error(ro.front(), truth_off.front(), idx(Joint::kHandR)), 0.4);
 }
 
-}  // namespace
-}  // namespace hullcap
-
-namespace hullcap {
-namespace {
-
 TEST(Tracker, SwapsTheHandsWhenTheArmsSayTheyHangFromTheOtherShoulders) {
   // Both arms raised forward over the head, the forearms bent in so the
   // hands meet above it: continuity cannot tell them apart there, and they
@@ -2765,12 +2753,6 @@ TEST(Tracker, SwapsTheHandsWhenTheArmsSayTheyHangFromTheOtherShoulders) {
   EXPECT_EQ(swaps, 0);
 }
 
-}  // namespace
-}  // namespace hullcap
-
-namespace hullcap {
-namespace {
-
 TEST(Tracker, HoldsTheHeadingWhileTheFaceIsHalfHidden) {
   // The body turns 0.6 rad (1.2 degrees a frame); on frames 25 and 26 the
   // left half of the face shows no skin (a hand before it, the studio's
@@ -2778,7 +2760,7 @@ TEST(Tracker, HoldsTheHeadingWhileTheFaceIsHalfHidden) {
   // both lean towards the right half, 0.7 rad off. A face under
   // face_normal_min_share of the last frames' holds the heading instead, for
   // the few frames face_normal_share_decay gives. (The torso's depth axis
-  // is off, as above.)
+  // is off, as in TakesTheHeadingFromTheFacesCentroidWhenTheFaceLooksDown.)
   const GridSpec g = GridSpec::default_volume(128);
   constexpr double kH = 1.75;
   const auto yaw_at = [](int i) { return ramp(i, 10, 40, 0.0, 0.6); };
