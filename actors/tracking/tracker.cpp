@@ -203,6 +203,10 @@ void TrackerOptions::check() const {
   require(min_component >= 1, "min_component", "must be >= 1 voxel");
   require(cross_ratio >= 0, "cross_ratio", "must be >= 0 (of L_stat; 0 = off)");
   require(reach_slack > 0, "reach_slack", "must be > 0 (fraction)");
+  require(warm_reinit_upright_below >= 0 && warm_reinit_upright_below < 1,
+          "warm_reinit_upright_below", "must be in [0, 1) (fraction; 0 = off)");
+  require(warm_reinit_upright_tilt >= 0 && warm_reinit_upright_tilt <= 1.6,
+          "warm_reinit_upright_tilt", "must be in [0, 1.6] rad");
   require(join_distance > 0, "join_distance", "must be > 0 m");
   require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
   require(leg_stray_radius >= 0, "leg_stray_radius", "must be >= 0 m (0 = off)");
@@ -2755,9 +2759,17 @@ PoseResult Tracker::update(const TrackerInput& in) {
   out.state = ever_tracked_ ? TrackState::kLost : TrackState::kInit;
   bool ok = load(in, out);
   if (ok && !have_track_) {
+    // Shorter than the warm band: soon after a loss, the volume not emptied
+    // since (the body is this track's, as for crouching below), a kneel or
+    // a lunge if the torso is upright (warm_reinit_upright_below).
+    const double measured = measured_body_.stature;
+    const bool upright_only = ever_tracked_ && reinit_waited_ < options_.reinit_wait_frames &&
+                              stature_now_ <= (1 - options_.warm_reinit_below) * measured;
     warm_init_ = (options_.warm_reinit || known_body_) && have_measured_body_ &&
-                 stature_now_ > (1 - options_.warm_reinit_below) * measured_body_.stature &&
-                 stature_now_ < (1 + options_.warm_reinit_above) * measured_body_.stature;
+                 stature_now_ > (1 - (upright_only ? options_.warm_reinit_upright_below
+                                                   : options_.warm_reinit_below)) *
+                                    measured &&
+                 stature_now_ < (1 + options_.warm_reinit_above) * measured;
     // After a loss (not before this tracker's first track: a body given
     // beforehand may be someone else's).
     const bool crouching = ever_tracked_ && have_measured_body_ &&
@@ -2775,6 +2787,11 @@ PoseResult Tracker::update(const TrackerInput& in) {
       body_ = measured_body_;
       measuring_ = false;
       ok = estimate(true, out);
+      if (ok && upright_only &&
+          std::acos(std::clamp(-cur_.t2d.z(), -1.0, 1.0)) > options_.warm_reinit_upright_tilt) {
+        out.reason = "shorter than the measured body and the torso not upright: waiting";
+        ok = false;
+      }
       out.warm_init = ok;
       if (ok) {
         for (std::size_t b = 0; b < kBones.size(); ++b) {

@@ -466,6 +466,16 @@ struct TrackerOptions {
   // out of a cartwheel: mb/05_06).
   double warm_reinit_below = 0.05;
   double warm_reinit_above = 0.08;
+  // ... or, after a loss of this track, up to warm_reinit_upright_below
+  // shorter (a fraction of the measured stature) when the initialisation
+  // finds the torso within warm_reinit_upright_tilt of vertical: a kneel or
+  // a lunge (max/131_01 kneels on one knee, its head at 0.56-0.75 of its
+  // height), not a body bent over (coming out of a cartwheel, mb/05_06: its
+  // torso 30-60 deg from vertical at 0.75-0.95 of its height). Not before
+  // the first track: a shorter person than a body given beforehand is
+  // someone else. 0 = off.
+  double warm_reinit_upright_below = 0.3;
+  double warm_reinit_upright_tilt = 0.3;  // rad
   // ... and after a loss, a person shorter than reinit_height_ratio of that
   // body's height is taken to be that person crouching, not a shorter one:
   // no cold initialisation (which would measure a new, short body and keep

@@ -77,6 +77,8 @@ constexpr Named kFields[] = {
     {"hands_outside_head", &TrackerOptions::hands_outside_head},
     {"hand_head_clearance", &TrackerOptions::hand_head_clearance},
     {"init_one_hand_side", &TrackerOptions::init_one_hand_side},
+    {"warm_reinit_upright_below", &TrackerOptions::warm_reinit_upright_below},
+    {"warm_reinit_upright_tilt", &TrackerOptions::warm_reinit_upright_tilt},
     {"measure_arms", &TrackerOptions::measure_arms},
     {"shoulder_depth_centre", &TrackerOptions::shoulder_depth_centre},
     {"crotch_max_ratio", &TrackerOptions::crotch_max_ratio},

@@ -5,6 +5,7 @@
 #include "runtime/core/error.hpp"
 
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -1398,10 +1399,10 @@ TEST(Tracker, PlacesThePelvisFromTheCrotchPriorWhenNoGapIsSeen) {
 
 TEST(Tracker, WaitsForAKnownBodyCrouchingToStandUp) {
   // A body measured standing (1.75 m), lost on a frame without skin, then
-  // seen 1.5 m tall for 15 frames (crouching, as far as the hull's height
-  // tells), then standing again. A cold initialisation on the short frames
-  // would measure a new, short body and keep it; with reinit_height_ratio
-  // the tracker waits, and takes the measured body again once it stands.
+  // seen 1.2 m tall for 15 frames (crouching, as far as the hull's height
+  // tells: below warm_reinit_upright_below), then standing again. A cold initialisation on the
+  // short frames would measure a new, short body and keep it; with reinit_height_ratio the tracker
+  // waits, and takes the measured body again once it stands.
   const GridSpec g = GridSpec::default_volume(64);
   const auto go = [&](const TrackerOptions& o, bool empty_room) {
     Tracker tracker(o);
@@ -1412,7 +1413,7 @@ TEST(Tracker, WaitsForAKnownBodyCrouchingToStandUp) {
       VoxeliseOptions vox;
       if (i == 35) vox = {false, false, false};  // no skin: the track is lost
       // Frames 36-51 short; with empty_room, frame 36 empty.
-      if (i >= 36 && i < 52) p.height = 1.5;
+      if (i >= 36 && i < 52) p.height = 1.2;
       if (empty_room && i == 36) {
         f.sets.hull.clear();
         f.sets.surface.clear();
@@ -1441,7 +1442,7 @@ TEST(Tracker, WaitsForAKnownBodyCrouchingToStandUp) {
   off.reinit_height_ratio = 0;
   const auto ro = go(off, false);
   EXPECT_EQ(ro[36].state, TrackState::kTracking) << ro[36].reason;
-  EXPECT_LT(ro.back().body.stature, 0.9 * measured);
+  EXPECT_LT(ro[51].body.stature, 0.9 * measured);
   // An empty room between: whoever comes in may be shorter.
   const auto re = go(d, true);
   EXPECT_EQ(re[37].state, TrackState::kTracking) << re[37].reason;
@@ -1454,6 +1455,107 @@ TEST(Tracker, WaitsForAKnownBodyCrouchingToStandUp) {
   for (int i = 36; i < 52 && first < 0; ++i) first = rb[i].state == TrackState::kTracking ? i : -1;
   EXPECT_GT(first, 36);
   EXPECT_LE(first, 41);
+}
+
+// The puppet's trunk, head and arms turned forward about the hips' centre
+// (bowing: the legs stay upright).
+BodyPose bowed(const BodyPose& pose, double angle) {
+  BodyPose b = pose;
+  const Eigen::Vector3d c = 0.5 * (b.joints[idx(Joint::kHipL)] + b.joints[idx(Joint::kHipR)]);
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY()).matrix();
+  const auto bow = [&](Eigen::Vector3d& q) { q = c + turn * (q - c); };
+  for (Joint k : {Joint::kHeadTop, Joint::kNeck, Joint::kShoulderL, Joint::kShoulderR,
+                  Joint::kElbowL, Joint::kElbowR, Joint::kHandL, Joint::kHandR}) {
+    bow(b.joints[idx(k)]);
+  }
+  for (Eigen::Vector3d* q : {&b.wrist_l, &b.wrist_r, &b.finger_l, &b.finger_r, &b.chest}) bow(*q);
+  b.head_forward = turn * b.head_forward;
+  return b;
+}
+
+// The puppet squatting drop lower, the trunk upright: everything above the
+// knees lowered, the knees and feet moved forward to keep the thighs'
+// length (the calves upright, the feet on the floor).
+BodyPose squatting(const BodyPose& pose, double drop) {
+  BodyPose b = pose;
+  const Eigen::Vector3d down(0, 0, -drop);
+  for (int k = 0; k < kNumJoints; ++k) {
+    const auto j = static_cast<Joint>(k);
+    if (j != Joint::kKneeL && j != Joint::kKneeR && j != Joint::kFootL && j != Joint::kFootR) {
+      b.joints[static_cast<std::size_t>(k)] += down;
+    }
+  }
+  for (Eigen::Vector3d* q : {&b.wrist_l, &b.wrist_r, &b.finger_l, &b.finger_r, &b.chest})
+    *q += down;
+  for (int s = 0; s < 2; ++s) {
+    const Joint hip = s == 0 ? Joint::kHipL : Joint::kHipR;
+    const Joint knee = s == 0 ? Joint::kKneeL : Joint::kKneeR;
+    const Joint foot = s == 0 ? Joint::kFootL : Joint::kFootR;
+    const double thigh = (pose.joints[idx(knee)] - pose.joints[idx(hip)]).norm();
+    Eigen::Vector3d& h = b.joints[idx(hip)];
+    Eigen::Vector3d& kn = b.joints[idx(knee)];
+    const double rise = h.z() - kn.z();
+    const Eigen::Vector3d ahead(
+        h.x() + std::sqrt(std::max(0.0, thigh * thigh - rise * rise)) - kn.x(), h.y() - kn.y(), 0);
+    kn += ahead;
+    b.joints[idx(foot)] += ahead;
+    (s == 0 ? b.toe_l : b.toe_r) += ahead;
+  }
+  return b;
+}
+
+TEST(Tracker, InitialisesAgainAKnownBodyKneelingUprightButNotBentOver) {
+  // A body measured standing (1.75 m), lost on a frame without skin, then
+  // squatting 0.3 m lower for 10 frames (0.83 of its height: as a kneel or
+  // a lunge), upright: the track resumes at once with the measured body
+  // (warm_reinit_upright_below), every frame within 5 cm on the mean. Bowed forward 50 deg to about
+  // the same height, it waits (warm_reinit_upright_tilt), and so does the
+  // upright one with the option off (a cold initialisation would measure a
+  // new, short body).
+  const GridSpec g = GridSpec::default_volume(64);
+  std::vector<BodyPose> truth;
+  const auto go = [&](const TrackerOptions& o, bool bow) {
+    truth.clear();
+    Tracker tracker(o);
+    Frame f;
+    std::vector<PoseResult> rs;
+    for (int i = 0; i < 46; ++i) {
+      PuppetParams p;
+      VoxeliseOptions vox;
+      if (i == 35) vox = {false, false, false};  // no skin: the track is lost
+      BodyPose pose = puppet_pose(p);
+      if (i > 35) pose = bow ? bowed(pose, 0.87) : squatting(pose, 0.3);
+      voxelise_body(pose, g, f.sets, vox);
+      truth.push_back(pose);
+      rs.push_back(tracker.update(f.input(g, i)));
+    }
+    return rs;
+  };
+  const TrackerOptions d;
+  const auto rs = go(d, false);
+  for (int i = 0; i < 35; ++i) ASSERT_EQ(rs[i].state, TrackState::kTracking) << i;
+  ASSERT_NE(rs[35].state, TrackState::kTracking);
+  const double measured = rs[34].body.stature;
+  ASSERT_EQ(rs[36].state, TrackState::kTracking) << rs[36].reason;
+  EXPECT_TRUE(rs[36].warm_init);
+  for (int i = 36; i < 46; ++i) {
+    EXPECT_EQ(rs[i].state, TrackState::kTracking) << i << " " << rs[i].reason;
+    EXPECT_EQ(rs[i].body.stature, measured) << i;
+    EXPECT_LT(mean_error(rs[i], truth[i]), 0.05) << i << " " << describe(rs[i], truth[i]);
+  }
+  const auto rb = go(d, true);
+  for (int i = 36; i < 46; ++i) {
+    EXPECT_NE(rb[i].state, TrackState::kTracking) << i;
+    EXPECT_NE(std::string(rb[i].reason).find("not upright"), std::string::npos)
+        << i << " " << rb[i].reason;
+  }
+  TrackerOptions off;
+  off.warm_reinit_upright_below = 0;
+  const auto ro = go(off, false);
+  for (int i = 36; i < 46; ++i) {
+    EXPECT_NE(ro[i].state, TrackState::kTracking) << i;
+    EXPECT_NE(std::string(ro[i].reason).find("crouching"), std::string::npos) << ro[i].reason;
+  }
 }
 
 TEST(Tracker, InitialisesOnTheFaceBesideAHandRaisedAsHigh) {
@@ -1923,7 +2025,9 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.hand_head_clearance = 0.9; },
                    +[](TrackerOptions& x) { x.face_normal_exit_tilt = 2; },
                    +[](TrackerOptions& x) { x.face_normal_min_share = 1.5; },
-                   +[](TrackerOptions& x) { x.face_normal_share_decay = 1; }}) {
+                   +[](TrackerOptions& x) { x.face_normal_share_decay = 1; },
+                   +[](TrackerOptions& x) { x.warm_reinit_upright_below = 1; },
+                   +[](TrackerOptions& x) { x.warm_reinit_upright_tilt = -0.1; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
