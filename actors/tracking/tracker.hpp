@@ -472,8 +472,9 @@ struct TrackerOptions {
   // a lunge (max/131_01 kneels on one knee, its head at 0.56-0.75 of its
   // height), not a body bent over (coming out of a cartwheel, mb/05_06: its
   // torso 30-60 deg from vertical at 0.75-0.95 of its height). Not before
-  // the first track: a shorter person than a body given beforehand is
-  // someone else. 0 = off.
+  // the first track (a shorter person than a body given beforehand is
+  // someone else), nor once the volume has been empty or reinit_wait_frames
+  // have passed since the loss (as for crouching below). 0 = off.
   double warm_reinit_upright_below = 0.3;
   double warm_reinit_upright_tilt = 0.3;  // rad
   // ... and after a loss, a person shorter than reinit_height_ratio of that

@@ -1511,10 +1511,10 @@ TEST(Tracker, InitialisesAgainAKnownBodyKneelingUprightButNotBentOver) {
   // (warm_reinit_upright_below), every frame within 5 cm on the mean. Bowed forward 50 deg to about
   // the same height, it waits (warm_reinit_upright_tilt), and so does the
   // upright one with the option off (a cold initialisation would measure a
-  // new, short body).
+  // new, short body). Not after an empty room.
   const GridSpec g = GridSpec::default_volume(64);
   std::vector<BodyPose> truth;
-  const auto go = [&](const TrackerOptions& o, bool bow) {
+  const auto go = [&](const TrackerOptions& o, bool bow, bool empty_room = false) {
     truth.clear();
     Tracker tracker(o);
     Frame f;
@@ -1525,7 +1525,13 @@ TEST(Tracker, InitialisesAgainAKnownBodyKneelingUprightButNotBentOver) {
       if (i == 35) vox = {false, false, false};  // no skin: the track is lost
       BodyPose pose = puppet_pose(p);
       if (i > 35) pose = bow ? bowed(pose, 0.87) : squatting(pose, 0.3);
-      voxelise_body(pose, g, f.sets, vox);
+      if (empty_room && i == 35) {
+        f.sets.hull.clear();
+        f.sets.surface.clear();
+        f.sets.skin.clear();
+      } else {
+        voxelise_body(pose, g, f.sets, vox);
+      }
       truth.push_back(pose);
       rs.push_back(tracker.update(f.input(g, i)));
     }
@@ -1549,6 +1555,10 @@ TEST(Tracker, InitialisesAgainAKnownBodyKneelingUprightButNotBentOver) {
     EXPECT_NE(std::string(rb[i].reason).find("not upright"), std::string::npos)
         << i << " " << rb[i].reason;
   }
+  // After an empty room whoever comes in may be someone else: no warm
+  // initialisation below the usual band.
+  const auto re = go(d, false, true);
+  for (int i = 36; i < 46; ++i) EXPECT_FALSE(re[i].warm_init) << i;
   TrackerOptions off;
   off.warm_reinit_upright_below = 0;
   const auto ro = go(off, false);
