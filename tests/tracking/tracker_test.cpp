@@ -539,9 +539,13 @@ TEST(Tracker, CarriesAHiddenHandWithTheTorso) {
   EXPECT_GT(last_off, 0.25);
 }
 
-TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
+// A skin piece at piece (from the neck joint) while the right hand is
+// hidden: with the defaults one hand, the hidden one carried within 10 cm;
+// with off it is taken for the second hand, 0.2 m or more off. Returns the
+// hands' case of that run's frame 15.
+HandsCase expect_skin_piece_not_a_hand(const Eigen::Vector3d& piece, const TrackerOptions& off) {
   std::vector<BodyPose> truth;
-  const auto rs = run_hidden_hand({}, true, truth);
+  const auto rs = run_hidden_hand({}, true, truth, piece);
   EXPECT_EQ(rs[15].hands, HandsCase::kOne);
   for (int i = 10; i < 20; ++i) {
     EXPECT_LT(joint_error(rs[static_cast<std::size_t>(i)], truth[static_cast<std::size_t>(i)],
@@ -549,36 +553,28 @@ TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
               0.1)
         << "frame " << i;
   }
+  std::vector<BodyPose> truth_off;
+  const auto ro = run_hidden_hand(off, true, truth_off, piece);
+  EXPECT_GT(joint_error(ro[15], truth_off[15], idx(Joint::kHandR)), 0.2);
+  return ro[15].hands;
+}
+
+TEST(Tracker, DoesNotTakeAPieceOfTheFaceForAHand) {
   // Without the test the piece is the second hand.
   TrackerOptions o;
   o.hands_outside_head = false;
-  std::vector<BodyPose> truth_off;
-  const auto ro = run_hidden_hand(o, true, truth_off);
-  EXPECT_GT(joint_error(ro[15], truth_off[15], idx(Joint::kHandR)), 0.2);
+  expect_skin_piece_not_a_hand({-0.05, 0, 0.05}, o);
 }
 
 TEST(Tracker, DoesNotTakeASkinPieceJustBelowTheHeadForAHand) {
   // The piece at the nape, 0.12 m from the puppet's head centre (0.032 h
   // above the neck joint): about 1.1 R_head (L / 16) from the fitted head
   // sphere's centre, outside it, inside hand_head_clearance of it (as
-  // mb/05_02's chin, cut from the face by its shading).
-  const Eigen::Vector3d nape(-0.05, 0, -0.055);
-  std::vector<BodyPose> truth;
-  const auto rs = run_hidden_hand({}, true, truth, nape);
-  EXPECT_EQ(rs[15].hands, HandsCase::kOne);
-  for (int i = 10; i < 20; ++i) {
-    EXPECT_LT(joint_error(rs[static_cast<std::size_t>(i)], truth[static_cast<std::size_t>(i)],
-                          idx(Joint::kHandR)),
-              0.1)
-        << "frame " << i;
-  }
-  // With the head sphere's own radius the piece is the second hand.
+  // mb/05_02's chin, cut from the face by its shading). With the head
+  // sphere's own radius the piece is the second hand.
   TrackerOptions o;
   o.hand_head_clearance = 1;
-  std::vector<BodyPose> truth_off;
-  const auto ro = run_hidden_hand(o, true, truth_off, nape);
-  EXPECT_EQ(ro[15].hands, HandsCase::kTwoDistinct);
-  EXPECT_GT(joint_error(ro[15], truth_off[15], idx(Joint::kHandR)), 0.2);
+  EXPECT_EQ(expect_skin_piece_not_a_hand({-0.05, 0, -0.055}, o), HandsCase::kTwoDistinct);
 }
 
 TEST(Tracker, FollowsATurnAroundWithoutSwappingSides) {
