@@ -205,8 +205,8 @@ void TrackerOptions::check() const {
   require(reach_slack > 0, "reach_slack", "must be > 0 (fraction)");
   require(warm_reinit_upright_below >= 0 && warm_reinit_upright_below < 1,
           "warm_reinit_upright_below", "must be in [0, 1) (fraction; 0 = off)");
-  require(warm_reinit_upright_tilt >= 0 && warm_reinit_upright_tilt <= 1.6,
-          "warm_reinit_upright_tilt", "must be in [0, 1.6] rad");
+  require(warm_reinit_upright_tilt >= 0 && warm_reinit_upright_tilt <= std::numbers::pi / 2,
+          "warm_reinit_upright_tilt", "must be in [0, pi/2] rad");
   require(join_distance > 0, "join_distance", "must be > 0 m");
   require(leg_max_distance > 0, "leg_max_distance", "must be > 0 m");
   require(leg_stray_radius >= 0, "leg_stray_radius", "must be >= 0 m (0 = off)");
