@@ -100,6 +100,7 @@ void TrackerOptions::check() const {
   require(shoulder_extent_hand_drop_ratio >= 0 && shoulder_extent_hand_drop_ratio < 0.5,
           "shoulder_extent_hand_drop_ratio", "must be in [0, 0.5) (of L_stat; 0 = off)");
   require(shoulder_hung_frames >= 1, "shoulder_hung_frames", "must be >= 1");
+  require(shoulder_hung_wait_frames >= 0, "shoulder_hung_wait_frames", "must be >= 0 (0 = off)");
   require(min_head_fill >= 0 && min_head_fill < 1, "min_head_fill", "must be in [0, 1)");
   require(!elbow_ik || shoulder_half_width_ratio > 0, "elbow_ik",
           "needs shoulder_half_width_ratio > 0");
@@ -244,6 +245,7 @@ void Tracker::reset() {
   have_track_ = false;
   ever_tracked_ = false;
   frames_since_init_ = 0;
+  shoulder_wait_ = 0;
   have_measured_body_ = false;
   known_body_ = false;
   reinit_waited_ = 0;
@@ -257,6 +259,7 @@ void Tracker::set_known_body(const Anthropometry& body) {
   have_measured_body_ = true;
   known_body_ = true;
   frames_since_init_ = options_.refine_frames;
+  shoulder_wait_ = 0;
 }
 
 void Tracker::reserve(const GridSpec& grid) { labeler_.prepare(grid); }
@@ -2819,6 +2822,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
           bone_ref_[b] = (J(cur_.j, kBones[b][1]) - J(cur_.j, kBones[b][0])).norm();
         }
         frames_since_init_ = 0;
+        shoulder_wait_ = 0;
         stature_sum_ = 0;
         have_measured_body_ = false;
         known_body_ = false;
@@ -2879,6 +2883,25 @@ PoseResult Tracker::update(const TrackerInput& in) {
       if (frames_since_init_ == options_.refine_frames) {
         measured_body_ = body_;
         have_measured_body_ = true;
+        const bool open =
+            options_.measure_shoulders && options_.shoulder_extent_hand_drop_ratio > 0 &&
+            shoulder_widths_hung_.size() < static_cast<std::size_t>(options_.shoulder_hung_frames);
+        shoulder_wait_ = open ? options_.shoulder_hung_wait_frames : 0;
+      }
+    } else if (shoulder_wait_ > 0 &&
+               std::abs(stature_now_ - body_.stature) < 0.05 * body_.stature) {
+      // The refine frames never saw the arms hang: their hung widths, now.
+      --shoulder_wait_;
+      double hung = -1;
+      static_cast<void>(shoulder_extent(&hung));
+      if (hung > 0) shoulder_widths_hung_.push_back(hung);
+      if (shoulder_widths_hung_.size() >= static_cast<std::size_t>(options_.shoulder_hung_frames)) {
+        set_body(body_.stature, true);
+        for (std::size_t b = 0; b < kBones.size(); ++b) {
+          bone_ref_[b] = (J(cur_.j, kBones[b][1]) - J(cur_.j, kBones[b][0])).norm();
+        }
+        measured_body_ = body_;
+        shoulder_wait_ = 0;
       }
     }
   } else {
@@ -2887,6 +2910,7 @@ PoseResult Tracker::update(const TrackerInput& in) {
   out.has_joints = ever_tracked_;
   out.body = body_;
   out.body_frames = frames_since_init_;
+  out.body_final = frames_since_init_ >= options_.refine_frames && shoulder_wait_ == 0;
   out.back_to_front = prev_.b2f;
   out.left_to_right = prev_.l2r;
   if (ever_tracked_) {

@@ -96,6 +96,12 @@ struct TrackerOptions {
   // frames; otherwise from every side. 0 = every side, / L_stat.
   double shoulder_extent_hand_drop_ratio = 0.15;
   int shoulder_hung_frames = 5;
+  // Refine frames that end with fewer hung widths than shoulder_hung_frames
+  // (arms held out or up all along: daz/05_14 at 64^3) leave the width
+  // open: the tracked frames after them, up to this many, go on measuring
+  // hung widths, and once there are enough the half width (with the drop
+  // and the arm pairs read at it) is set again from them. 0 = off.
+  int shoulder_hung_wait_frames = 150;
   // And the shoulders' drop below B: the top of the hull above the
   // shoulder (the outer quarter of the half width, over the refine frames;
   // a high quantile, raised arms only lift it) plus shoulder_top_ratio.
@@ -615,6 +621,9 @@ struct PoseResult {
   // Refine frames the body has been measured over in this track (options'
   // refine_frames once it is final, or from the start when it was known).
   int body_frames = 0;
+  // The body's measurement is over: its refine frames, and the wait for hung
+  // arms' shoulder widths (shoulder_hung_wait_frames) if they left it open.
+  bool body_final = false;
   Eigen::Vector3d back_to_front = Eigen::Vector3d::Zero();  // D_b2f
   Eigen::Vector3d left_to_right = Eigen::Vector3d::Zero();  // D_l2r (towards the subject's right)
 };
@@ -779,7 +788,8 @@ class Tracker {
   bool have_track_ = false;
   bool ever_tracked_ = false;
   int frames_since_init_ = 0;
-  double crown_ = 0;  // the crown above the head centre along its axis, this frame (0 = none)
+  int shoulder_wait_ = 0;  // tracked frames left to wait for hung widths
+  double crown_ = 0;       // the crown above the head centre along its axis, this frame (0 = none)
   double stature_sum_ = 0;
   std::vector<double> shoulder_widths_;       // shoulder_extent() over the refine frames
   std::vector<double> shoulder_widths_hung_;  // the same, sides whose hand hangs below

@@ -51,6 +51,7 @@ constexpr Named kFields[] = {
     {"shoulder_extent_max_ratio", &TrackerOptions::shoulder_extent_max_ratio},
     {"shoulder_extent_hand_drop_ratio", &TrackerOptions::shoulder_extent_hand_drop_ratio},
     {"shoulder_hung_frames", &TrackerOptions::shoulder_hung_frames},
+    {"shoulder_hung_wait_frames", &TrackerOptions::shoulder_hung_wait_frames},
     {"elbow_ik", &TrackerOptions::elbow_ik},
     {"elbow_candidates", &TrackerOptions::elbow_candidates},
     {"elbow_outward_weight", &TrackerOptions::elbow_outward_weight},

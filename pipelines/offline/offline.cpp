@@ -204,11 +204,14 @@ OfflineResult run_offline(const ReplayInput& input, const OfflineOptions& option
     poses.sink("body", [&](const flow::FrameStatus&, const PoseFrame* p) {
       ++result.body_pass_frames;
       if (p == nullptr || p->pose.state != TrackState::kTracking) return;
-      if (p->pose.body_frames > result.body_frames) {
+      // The latest body among those measured over the most frames: a body
+      // whose refine frames are over may still be waiting for its shoulders'
+      // hung widths (shoulder_hung_wait_frames).
+      if (p->pose.body_frames >= result.body_frames) {
         result.body_frames = p->pose.body_frames;
         result.body = p->pose.body;
       }
-      if (result.body_frames >= full) stop.store(true);
+      if (result.body_frames >= full && p->pose.body_final) stop.store(true);
     });
     result.body_pass_cpu_s = replay(pipe, feed, &stop);
     result.body_pass_s = pipe.summary().seconds;

@@ -2033,7 +2033,8 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.face_normal_min_share = 1.5; },
                    +[](TrackerOptions& x) { x.face_normal_share_decay = 1; },
                    +[](TrackerOptions& x) { x.warm_reinit_upright_below = 1; },
-                   +[](TrackerOptions& x) { x.warm_reinit_upright_tilt = -0.1; }}) {
+                   +[](TrackerOptions& x) { x.warm_reinit_upright_tilt = -0.1; },
+                   +[](TrackerOptions& x) { x.shoulder_hung_wait_frames = -1; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
@@ -2320,6 +2321,60 @@ TEST(Tracker, MeasuresTheArmPairsAtTheShouldersWidthMeasuredOverTheSameFrames) {
   EXPECT_NEAR(rt.back().body.shoulder_half_width, b.shoulder_half_width, 1e-9);
   EXPECT_NEAR(rt.back().body.arm, b.arm, 1e-9);
   EXPECT_NEAR(rt.back().body.hand_to_elbow, b.hand_to_elbow, 1e-9);
+}
+
+TEST(Tracker, MeasuresTheShouldersOnceArmsHeldOutThroughTheRefineFramesComeDown) {
+  // The arms stay held out and bent forward through all the refine frames
+  // (a performer waving at the start): no frame shows a hung arm, so the
+  // half width read at the end of them runs out along the upper arms. The
+  // tracked frames after them go on looking for hung arms; once the arms
+  // come down the width is set again from those, as a track whose refine
+  // frames saw the arms hang measures it, and only then is the body final.
+  const GridSpec g = GridSpec::default_volume(128);
+  PuppetParams p;
+  const auto script = [&](int i) {
+    PuppetParams q = p;
+    q.arm_abduction = {ramp(i, 40, 46, 0.8, 0.2), ramp(i, 40, 46, 0.8, 0.2)};
+    q.arm_flexion = {ramp(i, 40, 46, 0.5, 0.3), ramp(i, 40, 46, 0.5, 0.3)};
+    q.elbow_flexion = {1.0, 1.0};
+    return q;
+  };
+  const auto hanging = [&](int) {
+    PuppetParams q = p;
+    q.arm_abduction = {0.2, 0.2};
+    q.arm_flexion = {0.3, 0.3};
+    q.elbow_flexion = {1.0, 1.0};
+    return q;
+  };
+  Tracker hung(puppet_shoulders());
+  const auto rh = run(hung, g, 40, hanging);
+  ASSERT_EQ(rh.back().state, TrackState::kTracking) << rh.back().reason;
+  const Anthropometry& want = rh.back().body;
+  ASSERT_TRUE(rh.back().body_final);
+
+  Tracker waits(puppet_shoulders());
+  const auto rw = run(waits, g, 70, script);
+  ASSERT_EQ(rw.back().state, TrackState::kTracking) << rw.back().reason;
+  // Refine frames over (frame 30 of the track), arms still out: wide, open.
+  const PoseResult& mid = rw[38];
+  ASSERT_EQ(mid.state, TrackState::kTracking) << mid.reason;
+  EXPECT_EQ(mid.body_frames, TrackerOptions{}.refine_frames);
+  EXPECT_FALSE(mid.body_final);
+  EXPECT_GT(mid.body.shoulder_half_width, want.shoulder_half_width + 0.02 * want.stature);
+  // Arms down: the hung arms' width (to a voxel: the first hung frames
+  // come as the arms settle), final.
+  EXPECT_TRUE(rw.back().body_final);
+  EXPECT_NEAR(rw.back().body.shoulder_half_width, want.shoulder_half_width,
+              g.voxel_size().x() + 1e-6);
+  EXPECT_LT(rw.back().body.shoulder_half_width + 0.01 * want.stature, mid.body.shoulder_half_width);
+
+  TrackerOptions off = puppet_shoulders();
+  off.shoulder_hung_wait_frames = 0;
+  Tracker stays(off);
+  const auto ro = run(stays, g, 70, script);
+  ASSERT_EQ(ro.back().state, TrackState::kTracking) << ro.back().reason;
+  EXPECT_TRUE(ro[38].body_final);
+  EXPECT_NEAR(ro.back().body.shoulder_half_width, mid.body.shoulder_half_width, 1e-9);
 }
 
 TEST(Tracker, InitialisesOnForearmsJoinedByAHeldBarWhenTheHandsAreApart) {
