@@ -100,6 +100,7 @@ void TrackerOptions::check() const {
   require(shoulder_extent_hand_drop_ratio >= 0 && shoulder_extent_hand_drop_ratio < 0.5,
           "shoulder_extent_hand_drop_ratio", "must be in [0, 0.5) (of L_stat; 0 = off)");
   require(shoulder_hung_frames >= 1, "shoulder_hung_frames", "must be >= 1");
+  require(arm_min_frames >= 1, "arm_min_frames", "must be >= 1");
   require(shoulder_hung_wait_frames >= 0, "shoulder_hung_wait_frames", "must be >= 0 (0 = off)");
   require(min_head_fill >= 0 && min_head_fill < 1, "min_head_fill", "must be in [0, 1)");
   require(!elbow_ik || shoulder_half_width_ratio > 0, "elbow_ik",
@@ -290,7 +291,7 @@ void Tracker::set_body(double stature, bool last) {
     body_.shoulder_half_width =
         std::clamp(*q - o.shoulder_surface_ratio * stature, 0.04 * stature, 0.2 * stature);
   }
-  if (o.measure_arms && arm_frames_ >= 10) {
+  if (o.measure_arms && arm_frames_ >= o.arm_min_frames) {
     // The pairs' totals at the shoulders' half width (measured above, or the
     // fixed ratio), between the two nearest widths they were scored at.
     const double wr =

@@ -182,6 +182,9 @@ struct TrackerOptions {
   double hand_head_clearance = 1.3;
   bool measure_arms = true;
   bool measure_arms_colliding = true;  // also on frames whose two forearms touch
+  // Frames of arm pair scores before the measured pair replaces the fixed
+  // ratios (arm_ratio, hand_to_elbow_ratio) while the body is refined.
+  int arm_min_frames = 1;
 
   // Hips: the paper's thigh extremum pulled towards the hip joint on the
   // pelvis frame (CMU proportions) by this weight.

@@ -52,6 +52,7 @@ constexpr Named kFields[] = {
     {"shoulder_extent_hand_drop_ratio", &TrackerOptions::shoulder_extent_hand_drop_ratio},
     {"shoulder_hung_frames", &TrackerOptions::shoulder_hung_frames},
     {"shoulder_hung_wait_frames", &TrackerOptions::shoulder_hung_wait_frames},
+    {"arm_min_frames", &TrackerOptions::arm_min_frames},
     {"elbow_ik", &TrackerOptions::elbow_ik},
     {"elbow_candidates", &TrackerOptions::elbow_candidates},
     {"elbow_outward_weight", &TrackerOptions::elbow_outward_weight},

@@ -2034,7 +2034,8 @@ TEST(TrackerOptions, CheckNamesTheBadField) {
                    +[](TrackerOptions& x) { x.face_normal_share_decay = 1; },
                    +[](TrackerOptions& x) { x.warm_reinit_upright_below = 1; },
                    +[](TrackerOptions& x) { x.warm_reinit_upright_tilt = -0.1; },
-                   +[](TrackerOptions& x) { x.shoulder_hung_wait_frames = -1; }}) {
+                   +[](TrackerOptions& x) { x.shoulder_hung_wait_frames = -1; },
+                   +[](TrackerOptions& x) { x.arm_min_frames = 0; }}) {
     o = {};
     bad(o);
     EXPECT_THROW(o.check(), Error);
@@ -2284,6 +2285,41 @@ TEST(Tracker, MeasuresTheArmsReachWithinTheAnthropometricRange) {
   Tracker unmeasured(fixed);
   const auto ru = run(unmeasured, g, 40, bend);
   EXPECT_GT(std::abs(ru.back().body.arm + ru.back().body.hand_to_elbow - reach), 0.02);
+}
+
+TEST(Tracker, MeasuresTheArmsFromTheFirstRefineFrame) {
+  // A live track has no body pass: its first frames use the body as far as
+  // it is measured. The arm pair scored on the first refine frame replaces
+  // the fixed ratios at once (arm_min_frames 1), rather than after ten
+  // frames of them (single-pass report clips 36.57 -> 35.87 mm; the daz
+  // clips' forearms are 0.19 L to the hand against the fixed 0.14).
+  const GridSpec g = GridSpec::default_volume(128);
+  PuppetParams p;
+  p.upper_arm = 0.17;
+  p.forearm = 0.16;
+  p.arm_abduction = {0.35, 0.35};
+  p.arm_flexion = {0.4, 0.4};
+  p.elbow_flexion = {1.0, 1.0};
+  const double reach = (p.upper_arm + p.forearm + 0.03) * p.height;
+  const auto early_reach = [&](const TrackerOptions& o) {
+    Tracker tracker(o);
+    const auto rs = run(tracker, g, 12, [&](int) { return p; });
+    for (const PoseResult& r : rs) {
+      if (r.state == TrackState::kTracking && r.body_frames >= 2) {
+        return r.body.arm + r.body.hand_to_elbow;
+      }
+    }
+    ADD_FAILURE() << "no second refine frame";
+    return 0.0;
+  };
+  // On the second refine frame, 2 cm nearer the puppet's reach than the
+  // fixed ratios' (a single frame's pair is coarse: its reach is 2 cm short).
+  const double measured = early_reach(puppet_shoulders());
+  TrackerOptions late = puppet_shoulders();
+  late.arm_min_frames = 10;
+  const double fixed = early_reach(late);
+  EXPECT_LT(std::abs(measured - reach) + 0.02, std::abs(fixed - reach))
+      << "measured " << measured << " fixed " << fixed << " puppet " << reach;
 }
 
 TEST(Tracker, MeasuresTheArmPairsAtTheShouldersWidthMeasuredOverTheSameFrames) {
