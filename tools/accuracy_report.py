@@ -261,7 +261,7 @@ def write(a, rows, grids, noises, ho_rows, ho_grids, rig_rows=(), rig_grids=(), 
                 "MPJPE over frames with an estimate; PCK over all frames (a frame without an "
                 "estimate is a miss); lost = frames whose state is not `tracking`. Where the "
                 "paper's heuristics fail on these clips and what was changed: "
-                "[actors/tracking/README.md](../actors/tracking/README.md) (\"Third round\" to \"Twenty-eighth round\").\n\n")
+                "[actors/tracking/README.md](../actors/tracking/README.md) (\"Third round\" to \"Twenty-ninth round\").\n\n")
         f.write("## Per clip\n\nheading °: the body's heading error on the floor, median / p90 over the "
                 "frames (`hullcap eval`).\n\n"
                 "| clip | noise | grid | MPJPE mm | PCK@50 | PCK@100 | lost frames | longest loss s | "
