@@ -97,7 +97,7 @@ struct TrackerOptions {
   double shoulder_extent_hand_drop_ratio = 0.15;
   int shoulder_hung_frames = 5;
   // Refine frames that end with fewer hung widths than shoulder_hung_frames
-  // (arms held out or up all along: daz/05_14 at 64^3) leave the width
+  // (arms held out or waving all along) leave the width
   // open: the tracked frames after them, up to this many, go on measuring
   // hung widths, and once there are enough the half width (with the drop
   // and the arm pairs read at it) is set again from them. 0 = off.

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <iterator>
 #include <numbers>
 #include <string_view>
@@ -1393,6 +1394,31 @@ TEST(Tracker, PlacesThePelvisFromTheCrotchPriorWhenNoGapIsSeen) {
   EXPECT_EQ(run(seen, g, 35, stepping_legs_apart).back().body.crotch_drop, measured);
 }
 
+// A track lost on frame 35 (no skin seen), the body posed by pose_at on
+// every frame; frame `empty` (if >= 0) an empty room instead. The poses go
+// to *truth when given.
+std::vector<PoseResult> lost_then(Tracker& tracker, const GridSpec& g, int frames, int empty,
+                                  const std::function<BodyPose(int)>& pose_at,
+                                  std::vector<BodyPose>* truth = nullptr) {
+  Frame f;
+  std::vector<PoseResult> rs;
+  for (int i = 0; i < frames; ++i) {
+    VoxeliseOptions vox;
+    if (i == 35) vox = {false, false, false};  // no skin: the track is lost
+    const BodyPose pose = pose_at(i);
+    if (i == empty) {
+      f.sets.hull.clear();
+      f.sets.surface.clear();
+      f.sets.skin.clear();
+    } else {
+      voxelise_body(pose, g, f.sets, vox);
+    }
+    if (truth != nullptr) truth->push_back(pose);
+    rs.push_back(tracker.update(f.input(g, i)));
+  }
+  return rs;
+}
+
 TEST(Tracker, WaitsForAKnownBodyCrouchingToStandUp) {
   // A body measured standing (1.75 m), lost on a frame without skin, then
   // seen 1.2 m tall for 15 frames (crouching, as far as the hull's height
@@ -1402,24 +1428,12 @@ TEST(Tracker, WaitsForAKnownBodyCrouchingToStandUp) {
   const GridSpec g = GridSpec::default_volume(64);
   const auto go = [&](const TrackerOptions& o, bool empty_room) {
     Tracker tracker(o);
-    Frame f;
-    std::vector<PoseResult> rs;
-    for (int i = 0; i < 60; ++i) {
+    // Frames 36-51 short; with empty_room, frame 36 empty.
+    return lost_then(tracker, g, 60, empty_room ? 36 : -1, [](int i) {
       PuppetParams p;
-      VoxeliseOptions vox;
-      if (i == 35) vox = {false, false, false};  // no skin: the track is lost
-      // Frames 36-51 short; with empty_room, frame 36 empty.
       if (i >= 36 && i < 52) p.height = 1.2;
-      if (empty_room && i == 36) {
-        f.sets.hull.clear();
-        f.sets.surface.clear();
-        f.sets.skin.clear();
-      } else {
-        voxelise_body(puppet_pose(p), g, f.sets, vox);
-      }
-      rs.push_back(tracker.update(f.input(g, i)));
-    }
-    return rs;
+      return puppet_pose(p);
+    });
   };
   const TrackerOptions d;
   const auto rs = go(d, false);
@@ -1513,25 +1527,13 @@ TEST(Tracker, InitialisesAgainAKnownBodyKneelingUprightButNotBentOver) {
   const auto go = [&](const TrackerOptions& o, bool bow, bool empty_room = false) {
     truth.clear();
     Tracker tracker(o);
-    Frame f;
-    std::vector<PoseResult> rs;
-    for (int i = 0; i < 46; ++i) {
-      PuppetParams p;
-      VoxeliseOptions vox;
-      if (i == 35) vox = {false, false, false};  // no skin: the track is lost
-      BodyPose pose = puppet_pose(p);
-      if (i > 35) pose = bow ? bowed(pose, 0.87) : squatting(pose, 0.3);
-      if (empty_room && i == 35) {
-        f.sets.hull.clear();
-        f.sets.surface.clear();
-        f.sets.skin.clear();
-      } else {
-        voxelise_body(pose, g, f.sets, vox);
-      }
-      truth.push_back(pose);
-      rs.push_back(tracker.update(f.input(g, i)));
-    }
-    return rs;
+    return lost_then(
+        tracker, g, 46, empty_room ? 35 : -1,
+        [&](int i) {
+          const BodyPose pose = puppet_pose(PuppetParams{});
+          return i > 35 ? (bow ? bowed(pose, 0.87) : squatting(pose, 0.3)) : pose;
+        },
+        &truth);
   };
   const TrackerOptions d;
   const auto rs = go(d, false);
